@@ -1,0 +1,56 @@
+"""The ``phocp`` command: ``phocp list``, ``phocp run NAME [options]``, ``phocp run --all``."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+__all__ = ["main", "problems"]
+
+
+def problems() -> dict[str, str]:
+    """Problem name -> first line of its docstring, for every script in problems/."""
+    import phocp.problems as pkg
+    out = {}
+    for info in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda i: i.name):
+        if info.name.startswith("_"):
+            continue
+        mod = importlib.import_module(f"phocp.problems.{info.name}")
+        if hasattr(mod, "main"):
+            out[info.name] = (mod.__doc__ or "").strip().split("\n")[0]
+    return out
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = argparse.ArgumentParser(prog="phocp", description="phocp: morphing-wing robots on CasADi")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the problems")
+    run = sub.add_parser("run", help="run a problem (its own options follow its name)")
+    run.add_argument("name", nargs="?", help="problem name (see phocp list)")
+    run.add_argument("--all", action="store_true", help="run every problem (regenerates results/)")
+    args, rest = parser.parse_known_args(argv)
+    known = problems()
+    if args.command == "list":
+        width = max(map(len, known), default=0)
+        for name, line in known.items():
+            print(f"{name:<{width}}  {line}")
+        return 0
+    names = list(known) if args.all else [args.name]
+    if not args.all and args.name is None:
+        parser.error("run: give a problem name or --all")
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        print(f"phocp run: unknown problem {unknown[0]!r}; known problems: {', '.join(known)}",
+              file=sys.stderr)
+        return 2
+    for name in names:
+        if args.all:
+            print(f"== {name}", flush=True)
+        importlib.import_module(f"phocp.problems.{name}").main(rest)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

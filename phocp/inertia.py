@@ -1,0 +1,166 @@
+"""Generalised inertia G (6x6, thesis 3.10-3.13) of common shapes, and moving it between frames.
+
+``G = [[J_o, m r~], [-m r~, m I]]`` for a body of mass m whose centre of mass sits at r in
+the body frame and whose rotational inertia about the frame's origin is ``J_o``; the
+momentum of a body moving with twist T is ``G @ T``. Every shape below is centred on its
+centre of mass with its axes along the body frame's; :func:`shift`, :func:`rotate` and
+:func:`transform` move it. ``axis`` arguments are one of ``"x"``, ``"y"``, ``"z"``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import lie
+
+__all__ = ["point", "sphere", "cylinder", "box", "rod", "plate", "ellipsoid", "from_parts",
+           "shift", "rotate", "transform", "mass", "com", "rotational", "check"]
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def _axis(name: str, arg: str) -> int:
+    if name not in _AXES:
+        raise ValueError(f"{arg}={name!r}: expected one of 'x', 'y', 'z'")
+    return _AXES[name]
+
+
+def from_parts(m: float, J_c=None, r=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """G of mass m with rotational inertia ``J_c`` (default none) about its centre of mass at r."""
+    r = np.asarray(r, dtype=float)
+    J_c = np.zeros((3, 3)) if J_c is None else J_c
+    Rx = lie.skew(r)
+    G = np.zeros((6, 6))
+    G[:3, :3] = np.asarray(J_c, dtype=float) - m * Rx @ Rx
+    G[:3, 3:] = m * Rx
+    G[3:, :3] = -m * Rx
+    G[3:, 3:] = m * np.eye(3)
+    return G
+
+
+def _principal(m: float, moments) -> np.ndarray:
+    return from_parts(m, np.diag(moments))
+
+
+def point(m: float) -> np.ndarray:
+    """A point mass at the frame origin: no rotational inertia."""
+    return _principal(m, (0, 0, 0))
+
+
+def sphere(m: float, radius: float) -> np.ndarray:
+    """Solid sphere: ``2/5 m r^2`` about every axis."""
+    return _principal(m, [0.4 * m * radius ** 2] * 3)
+
+
+def ellipsoid(m: float, a: float, b: float, c: float) -> np.ndarray:
+    """Solid ellipsoid with semi-axes a, b, c along x, y, z: ``Ix = m (b^2 + c^2) / 5``..."""
+    return _principal(m, (m * (b * b + c * c) / 5, m * (a * a + c * c) / 5, m * (a * a + b * b) / 5))
+
+
+def box(m: float, size) -> np.ndarray:
+    """Solid box with edge lengths ``size = (lx, ly, lz)``: ``Ix = m (ly^2 + lz^2) / 12``..."""
+    lx, ly, lz = size
+    return _principal(m, (m * (ly ** 2 + lz ** 2) / 12, m * (lx ** 2 + lz ** 2) / 12,
+                          m * (lx ** 2 + ly ** 2) / 12))
+
+
+def cylinder(m: float, radius: float, length: float, axis: str = "z") -> np.ndarray:
+    """Solid cylinder along ``axis``: ``m r^2 / 2`` about it, ``m (3 r^2 + L^2) / 12`` across."""
+    k = _axis(axis, "axis")
+    moments = [m * (3 * radius ** 2 + length ** 2) / 12] * 3
+    moments[k] = m * radius ** 2 / 2
+    return _principal(m, moments)
+
+
+def rod(m: float, length: float, axis: str = "x") -> np.ndarray:
+    """Thin rod along ``axis``: ``m L^2 / 12`` across, nothing about its own axis."""
+    k = _axis(axis, "axis")
+    moments = [m * length ** 2 / 12] * 3
+    moments[k] = 0.0
+    return _principal(m, moments)
+
+
+def plate(m: float, span: float, chord: float, span_axis: str = "y",
+          chord_axis: str | None = None) -> np.ndarray:
+    """Thin plate of ``span`` along ``span_axis`` and ``chord`` along ``chord_axis``
+    (default: x, or y when the span is along x); its normal is the third axis."""
+    s = _axis(span_axis, "span_axis")
+    c = _axis(chord_axis if chord_axis is not None else ("y" if s == 0 else "x"), "chord_axis")
+    if c == s:
+        raise ValueError(f"plate: span_axis and chord_axis are both {span_axis!r}")
+    n = 3 - s - c
+    moments = np.zeros(3)
+    moments[s] = m * chord ** 2 / 12
+    moments[c] = m * span ** 2 / 12
+    moments[n] = m * (span ** 2 + chord ** 2) / 12
+    return _principal(m, moments)
+
+
+def transform(G_a: np.ndarray, H_a_b: np.ndarray) -> np.ndarray:
+    """The same body's G about frame b, given G about frame a and ``H_a_b`` (pose of b in a):
+    ``G_b = Ad(H_a_b).T G_a Ad(H_a_b)`` (kinetic energy is frame-independent)."""
+    A = lie.Ad(np.asarray(H_a_b, dtype=float))
+    return A.T @ np.asarray(G_a, dtype=float) @ A
+
+
+def shift(G: np.ndarray, offset) -> np.ndarray:
+    """G about a frame whose origin sits at ``offset`` (same axes): the parallel-axis theorem.
+    ``shift(sphere(m, r), (0, -0.2, 0))`` is a sphere centred 0.2 m along +y of the frame."""
+    return transform(G, lie.homogeneous(np.eye(3), offset))
+
+
+def rotate(G: np.ndarray, R) -> np.ndarray:
+    """G about a frame with the same origin whose axes are ``R`` (columns) in the old one."""
+    return transform(G, lie.homogeneous(np.asarray(R, dtype=float), np.zeros(3)))
+
+
+def mass(G: np.ndarray) -> float:
+    """The mass of a generalised inertia."""
+    return float(G[3, 3])
+
+
+def com(G: np.ndarray) -> np.ndarray:
+    """Centre of mass in the body frame (zero for a massless G)."""
+    m = mass(G)
+    return lie.unskew(G[:3, 3:]) / m if m > 0 else np.zeros(3)
+
+
+def rotational(G: np.ndarray) -> np.ndarray:
+    """Rotational inertia about the centre of mass, ``J_c = J_o + m r~ r~``."""
+    Rx = lie.skew(com(G))
+    return G[:3, :3] + mass(G) * Rx @ Rx
+
+
+def check(G, name: str = "inertia", massless_ok: bool = False) -> list[str]:
+    """Every problem with G as a list of messages (empty when G is a valid rigid-body inertia)."""
+    G = np.asarray(G, dtype=float)
+    if G.shape != (6, 6):
+        return [f"{name}: inertia must be 6x6, got shape {G.shape}"]
+    if not np.all(np.isfinite(G)):
+        return [f"{name}: inertia has non-finite entries"]
+    scale = max(np.abs(G).max(), 1e-300)
+    tol = 1e-9 * scale
+    if np.abs(G - G.T).max() > tol:
+        return [f"{name}: inertia is not symmetric (largest |G - G.T| = {np.abs(G - G.T).max():.3g})"]
+    m = G[3, 3]
+    problems = []
+    if m < 0 or (m == 0 and not massless_ok):
+        return [f"{name}: mass must be positive, got {m:g}"]
+    if m == 0:
+        return [] if np.abs(G).max() == 0 else [f"{name}: massless inertia must be all zero"]
+    if np.abs(G[3:, 3:] - m * np.eye(3)).max() > tol:
+        problems.append(f"{name}: lower-right block must be m*I (m = {m:g})")
+    C = G[:3, 3:]
+    if np.abs(C + C.T).max() > tol:
+        problems.append(f"{name}: off-diagonal block must be m*skew(r) (centre of mass r)")
+    if problems:
+        return problems
+    J = rotational(G)
+    ev = np.linalg.eigvalsh(0.5 * (J + J.T))
+    jtol = 1e-9 * max(ev.max(), 1e-300)
+    if ev[0] < -jtol:
+        return [f"{name}: rotational inertia about the centre of mass is not positive "
+                f"semi-definite (principal moments {ev})"]
+    if ev[2] > ev[0] + ev[1] + jtol:
+        return [f"{name}: principal moments {ev} break the triangle inequality "
+                f"I3 <= I1 + I2 (no rigid body has them)"]
+    return []

@@ -1,0 +1,229 @@
+"""Model: the description of a tree of rigid bodies (numbers and names only; no CasADi).
+
+One *parent* (the main body) and any number of *children*, each hanging from the parent or
+from another child through a joint, with a drive on the joint's actuator port. World z
+points up; gravity acts along -z. Nothing is checked while a model is being written:
+:meth:`Model.validate` (called by :func:`phocp.assemble`) reports every problem at once.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import inertia as _inertia
+from . import lie
+from .drives import Drive
+from .joints import Fixed, Joint
+
+__all__ = ["Model", "Body", "ModelError", "pose", "TESTBED_DOFS"]
+
+TESTBED_DOFS = ("rx", "ry", "rz", "x", "y", "z")
+
+
+class ModelError(ValueError):
+    """A model that cannot be assembled; ``problems`` lists every reason."""
+
+    def __init__(self, model: str, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__(f"model {model!r} has {len(problems)} problem(s):\n  - "
+                         + "\n  - ".join(problems))
+
+
+def pose(xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """4x4 pose from a position and roll-pitch-yaw angles (rad): ``R = Rz(yaw) Ry(pitch) Rx(roll)``,
+    i.e. roll about x, then pitch about the fixed y, then yaw about the fixed z."""
+    return lie.homogeneous(lie.rpy_to_R(np.asarray(rpy, dtype=float)), np.asarray(xyz, dtype=float))
+
+
+def _pose_problems(H, what: str) -> list[str]:
+    try:
+        H = np.asarray(H, dtype=float)
+    except (TypeError, ValueError):
+        return [f"{what}: pose must be a 4x4 array, got {H!r}"]
+    if H.shape != (4, 4) or not np.all(np.isfinite(H)):
+        return [f"{what}: pose must be a finite 4x4 array, got shape {H.shape}"]
+    problems = []
+    if np.abs(H[3] - [0, 0, 0, 1]).max() > 1e-12:
+        problems.append(f"{what}: last row of the pose must be (0, 0, 0, 1), got {tuple(H[3])}")
+    R = H[:3, :3]
+    err = np.abs(R.T @ R - np.eye(3)).max()
+    if err > 1e-9 or np.linalg.det(R) < 0:
+        problems.append(f"{what}: rotation part is not a rotation (|R.T R - I| = {err:.2g}, "
+                        f"det = {np.linalg.det(R):.6g}); build it with phocp.pose(xyz, rpy)")
+    return problems
+
+
+@dataclass
+class Body:
+    """One rigid body: its inertia about its own frame, its pose at the start (``H_0_p`` for
+    the parent, ``H_p_c`` in its parent's frame for a child), joint and drive."""
+    name: str
+    inertia: np.ndarray
+    pose: np.ndarray
+    parent: str | None = None
+    joint: Joint | None = None
+    drive: Drive | None = None
+    twist: np.ndarray | None = None
+    shape: dict = field(default_factory=dict)
+
+
+@dataclass
+class Wrench:
+    body: str
+    fn: Callable
+    frame: str
+
+
+class Model:
+    """A tree of bodies. ``gravity`` (m/s^2) acts along world -z; ``0`` switches it off."""
+
+    def __init__(self, name: str, gravity: float = 9.80665):
+        self.name = name
+        self.gravity = gravity
+        self.bodies: list[Body] = []
+        self.wrenches: list[Wrench] = []
+        self.free: tuple[str, ...] = TESTBED_DOFS
+        self.compensated: tuple[str, ...] = ()
+        self._problems: list[str] = []
+
+    # -- description -------------------------------------------------------------------
+    def parent(self, name: str, inertia, pose=None, twist=None, shape=None) -> "Model":
+        """The main body: ``pose`` is ``H_0_p(0)``, ``twist`` its initial body twist (default rest)."""
+        if any(b.parent is None for b in self.bodies):
+            self._problems.append(f"parent {name!r}: the model already has a parent "
+                                  f"({self.root.name!r}); a tree has one")
+        self._add(Body(name, inertia, np.eye(4) if pose is None else pose, None, None, None,
+                       None if twist is None else np.asarray(twist, dtype=float), shape or {}))
+        return self
+
+    def child(self, name: str, parent: str, joint: Joint, inertia, pose=None,
+              drive: Drive | None = None, shape=None) -> "Model":
+        """A body hanging from ``parent`` through ``joint``; ``pose`` is ``H_p_c(0)`` in the
+        parent's frame. A moving joint without a drive is free (zero effort)."""
+        self._add(Body(name, inertia, np.eye(4) if pose is None else pose, parent, joint,
+                       drive, None, shape or {}))
+        return self
+
+    def testbed(self, free=TESTBED_DOFS) -> "Model":
+        """Which of the parent's DOFs the test bed leaves free, of ``rx, ry, rz, x, y, z``.
+
+        All six free: the parent flies free. Otherwise the parent sits on a stand: a
+        carriage that translates along the world's x, y, z from the parent's start (only the
+        free ones), carrying a gimbal centred on the parent's origin whose outer axis is world
+        z, then y, then x (only the free ones, so e.g. ``("rx", "rz")`` is a yaw turntable
+        carrying a roll axis). The stand is an ideal constraint: it does no work, and its
+        reaction on the parent is reported (``Result.reaction``).
+        """
+        free = tuple(free)
+        bad = [d for d in free if d not in TESTBED_DOFS]
+        if bad:
+            self._problems.append(f"testbed: unknown DOF(s) {bad}; the DOFs are {TESTBED_DOFS}")
+        if len(set(free)) != len(free):
+            self._problems.append(f"testbed: DOF listed twice in {free}")
+        self.free = tuple(d for d in TESTBED_DOFS if d in free)
+        return self
+
+    def wrench(self, body: str, fn: Callable, frame: str = "body") -> "Model":
+        """External wrench ``fn(t, H_0_c, T_c) -> (tau, f)`` on ``body`` (the thesis's air-flow
+        port). ``frame="body"``: expressed in the body frame, moment about its origin;
+        ``frame="world"``: in world coordinates, moment about the world origin."""
+        if frame not in ("body", "world"):
+            self._problems.append(f"wrench on {body!r}: frame must be 'body' or 'world', got {frame!r}")
+        self.wrenches.append(Wrench(body, fn, frame))
+        return self
+
+    def compensate_gravity(self, bodies=None) -> "Model":
+        """Apply the exact opposite of gravity's wrench on every body (or those named), thesis
+        appendix A.2.3. The two cancel exactly, so a compensated body is weightless: neither
+        gravity's potential nor the compensation's work enters its energy balance."""
+        self.compensated = tuple(b.name for b in self.bodies) if bodies is None else tuple(bodies)
+        return self
+
+    # -- queries -----------------------------------------------------------------------
+    def _add(self, body: Body):
+        self.bodies.append(body)
+
+    @property
+    def root(self) -> Body:
+        return next(b for b in self.bodies if b.parent is None)
+
+    def body(self, name: str) -> Body:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(f"model {self.name!r} has no body {name!r}; bodies: {self.names}")
+
+    @property
+    def names(self) -> list[str]:
+        return [b.name for b in self.bodies]
+
+    def ordered(self) -> list[Body]:
+        """Bodies with every parent before its children (the parent first)."""
+        order, seen = [], set()
+        frontier = [b for b in self.bodies if b.parent is None]
+        while frontier:
+            b = frontier.pop(0)
+            order.append(b)
+            seen.add(b.name)
+            frontier += [c for c in self.bodies if c.parent == b.name and c.name not in seen]
+        return order
+
+    def validate(self) -> None:
+        """Raise :class:`ModelError` listing every problem of the model, if there is any."""
+        problems = list(self._problems)
+        names = self.names
+        for n in sorted({n for n in names if names.count(n) > 1}):
+            problems.append(f"body {n!r}: name used {names.count(n)} times; names must be unique")
+        if not any(b.parent is None for b in self.bodies):
+            problems.append("the model has no parent body: call Model.parent(...) first")
+        if not isinstance(self.gravity, (int, float)) or not np.isfinite(self.gravity):
+            problems.append(f"gravity must be a finite number, got {self.gravity!r}")
+        for b in self.bodies:
+            problems += self._body_problems(b, names)
+        reached = {b.name for b in self.ordered()}
+        for b in self.bodies:
+            if b.name not in reached and b.parent in names:
+                problems.append(f"body {b.name!r}: not connected to the parent (its ancestors form a loop)")
+        for w in self.wrenches:
+            if w.body not in names:
+                problems.append(f"wrench: unknown body {w.body!r}; bodies: {names}")
+            if not callable(w.fn):
+                problems.append(f"wrench on {w.body!r}: fn must be callable fn(t, H_0_c, T_c)")
+        for n in self.compensated:
+            if n not in names:
+                problems.append(f"compensate_gravity: unknown body {n!r}; bodies: {names}")
+        if problems:
+            raise ModelError(self.name, problems)
+
+    def _body_problems(self, b: Body, names: list[str]) -> list[str]:
+        what = f"body {b.name!r}"
+        problems = _pose_problems(b.pose, what)
+        G = b.inertia
+        problems += _inertia.check(G, what) if np.shape(G) == (6, 6) else \
+            [f"{what}: inertia must be a 6x6 generalised inertia (see phocp.inertia), got {type(G).__name__}"]
+        if b.parent is None:
+            if b.twist is not None and (b.twist.shape != (6,) or not np.all(np.isfinite(b.twist))):
+                problems.append(f"{what}: initial twist must be 6 finite numbers (omega, v)")
+            return problems
+        if b.parent not in names:
+            problems.append(f"{what}: unknown parent {b.parent!r}; bodies: {names}")
+        if b.parent == b.name:
+            problems.append(f"{what}: cannot be its own parent")
+        if not isinstance(b.joint, Joint):
+            problems.append(f"{what}: joint must be a phocp joint (Revolute, Prismatic, Screw, "
+                            f"Fixed), got {b.joint!r}")
+            return problems
+        problems += b.joint.twists(b.name)[1]
+        if b.drive is not None:
+            if not isinstance(b.drive, Drive):
+                problems.append(f"drive of {b.name!r}: must be a phocp drive, got {b.drive!r}")
+            elif isinstance(b.joint, Fixed):
+                problems.append(f"drive of {b.name!r}: a Fixed joint takes no drive")
+            else:
+                problems += b.drive.problems(b.name)
+        return problems
+
+    def __repr__(self):
+        return f"Model({self.name!r}, bodies={self.names}, free={self.free})"

@@ -1,0 +1,212 @@
+"""Result: a simulated (or optimised) motion on a time grid, read by name; save and load.
+
+Everything is stored as named arrays whose first axis is time: ``pose/<body>`` (N, 4, 4)
+``H_0_c``; ``twist/<body>`` (N, 6) ``T_c``; ``momentum/<body>`` (N, 6) ``G_c T_c`` in the
+body frame and ``momentum_world/<body>`` about the world origin; ``q/<joint>``,
+``qdot/<joint>``, ``qddot/<joint>``, ``effort/<joint>`` and ``power_residual/<joint>`` (N,);
+``kinetic``/``potential`` per body and in total; ``work`` (done by drives and external
+wrenches since t = 0). A joint is named after the body it carries; the test bed's stand
+coordinates are ``testbed.x`` ... ``testbed.rx``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Result", "load_result"]
+
+_FORMAT = "phocp-result-1"
+
+
+class Result:
+    """Named time series of one run. ``meta`` records the model, settings and status."""
+
+    def __init__(self, t, data: dict, meta: dict | None = None):
+        self.t = np.asarray(t, dtype=float)
+        self.data = {k: np.asarray(v) for k, v in data.items()}
+        self.meta = dict(meta or {})
+
+    # -- access ------------------------------------------------------------------------
+    def __getitem__(self, key: str) -> np.ndarray:
+        try:
+            return self.data[key]
+        except KeyError:
+            kind = key.split("/")[0]
+            have = sorted(k.split("/", 1)[1] for k in self.data if k.startswith(kind + "/"))
+            raise KeyError(f"result has no {key!r}; {kind} is known for {have}") from None
+
+    def names(self, kind: str) -> list[str]:
+        """The bodies or joints a quantity is recorded for, e.g. ``names("q")``."""
+        return [k.split("/", 1)[1] for k in self.data if k.startswith(kind + "/")]
+
+    @property
+    def bodies(self) -> list[str]:
+        return self.names("pose")
+
+    @property
+    def joints(self) -> list[str]:
+        return self.names("q")
+
+    def pose(self, body: str) -> np.ndarray:
+        """(N, 4, 4) pose of the body in the world, ``H_0_c``."""
+        return self[f"pose/{body}"]
+
+    def position(self, body: str) -> np.ndarray:
+        """(N, 3) world position of the body frame's origin."""
+        return self.pose(body)[:, :3, 3]
+
+    def rpy(self, body: str) -> np.ndarray:
+        """(N, 3) roll, pitch, yaw (rad) of the body, as :func:`phocp.pose` takes them;
+        yaw is unwrapped in time."""
+        R = self.pose(body)[:, :3, :3]
+        roll = np.arctan2(R[:, 2, 1], R[:, 2, 2])
+        pitch = np.arctan2(-R[:, 2, 0], np.hypot(R[:, 2, 1], R[:, 2, 2]))
+        yaw = np.unwrap(np.arctan2(R[:, 1, 0], R[:, 0, 0]))
+        return np.stack([roll, pitch, yaw], axis=1)
+
+    def twist(self, body: str) -> np.ndarray:
+        """(N, 6) body twist ``T_c = (omega, v)`` in the body's own frame."""
+        return self[f"twist/{body}"]
+
+    def momentum(self, body: str, frame: str = "body") -> np.ndarray:
+        """(N, 6) momentum ``G T`` (angular, linear): in the body frame, or the world's."""
+        if frame not in ("body", "world"):
+            raise ValueError(f"momentum: frame must be 'body' or 'world', got {frame!r}")
+        return self[f"momentum/{body}" if frame == "body" else f"momentum_world/{body}"]
+
+    def total_momentum(self) -> np.ndarray:
+        """(N, 6) world momentum of the whole tree about the world origin."""
+        return sum(self.momentum(b, "world") for b in self.bodies)
+
+    def q(self, joint: str) -> np.ndarray:
+        return self[f"q/{joint}"]
+
+    def qdot(self, joint: str) -> np.ndarray:
+        return self[f"qdot/{joint}"]
+
+    def qddot(self, joint: str) -> np.ndarray:
+        return self[f"qddot/{joint}"]
+
+    def effort(self, joint: str) -> np.ndarray:
+        """(N,) the joint's actuator effort: the drive's, or what a prescribed motion takes."""
+        return self[f"effort/{joint}"]
+
+    def power_balance(self, joint: str | None = None) -> np.ndarray:
+        """Actuator + parent-port + child-port power into the joint: zero (to round-off).
+        With no joint named: the largest absolute residual over all joints, per time."""
+        if joint is not None:
+            return self[f"power_residual/{joint}"]
+        rows = [np.abs(self[f"power_residual/{j}"]) for j in self.joints]
+        return np.max(rows, axis=0) if rows else np.zeros_like(self.t)
+
+    def reaction(self) -> np.ndarray:
+        """(N, 6) wrench of the test bed on the parent, in the parent's frame."""
+        return self["reaction"]
+
+    def kinetic(self, body: str | None = None) -> np.ndarray:
+        return self["kinetic" if body is None else f"kinetic/{body}"]
+
+    def potential(self, body: str | None = None) -> np.ndarray:
+        """Gravity's potential energy (and the body's joint spring's)."""
+        return self["potential" if body is None else f"potential/{body}"]
+
+    def energy(self) -> dict:
+        """Kinetic + potential energy: ``{body: E_body(t), ..., "total": E(t)}``."""
+        out = {b: self.kinetic(b) + self.potential(b) for b in self.bodies}
+        out["total"] = self.kinetic() + self.potential()
+        return out
+
+    def work(self) -> np.ndarray:
+        """Work done on the model by drives and external wrenches since t = 0."""
+        return self["work"]
+
+    def energy_balance(self) -> np.ndarray:
+        """``E(t) - E(0) - work(t)``: zero up to the integration error."""
+        E = self.energy()["total"]
+        return E - E[0] - self.work()
+
+    def summary(self) -> str:
+        """A few lines saying what this result is."""
+        m = self.meta
+        lines = [f"{m.get('model', '?')}: {len(self.t)} samples over t = "
+                 f"[{self.t[0]:g}, {self.t[-1]:g}] s, status {m.get('status', '?')}",
+                 f"  bodies: {', '.join(self.bodies)}", f"  joints: {', '.join(self.joints)}"]
+        if "kinetic" in self.data:
+            peak = max(np.abs(self.kinetic()).max(), 1e-300)
+            lines.append(f"  peak kinetic energy {peak:.4g} J, energy balance "
+                         f"{np.abs(self.energy_balance()).max() / peak:.2g} of it")
+        for k in ("rtol", "atol", "wall_time_s"):
+            if k in m:
+                lines.append(f"  {k} = {m[k]:g}")
+        return "\n".join(lines)
+
+    def __repr__(self):
+        return f"<Result {self.meta.get('model', '?')}: {len(self.t)} samples, " \
+               f"t_final={self.t[-1] if len(self.t) else 0:g}, {self.meta.get('status', '?')}>"
+
+    # -- persistence -------------------------------------------------------------------
+    def save(self, path) -> Path:
+        """Write ``path.npz`` (arrays) and ``path.json`` (metadata); each file is written to a
+        temporary name and renamed, so a half-written result never replaces a good one."""
+        path = Path(path)
+        if path.suffix in (".npz", ".json"):
+            path = path.with_suffix("")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = dict(self.meta, format=_FORMAT, keys=sorted(self.data))
+        _atomic(path.with_suffix(".npz"), lambda f: np.savez_compressed(f, t=self.t, **{
+            k.replace("/", "|"): v for k, v in self.data.items()}))
+        _atomic(path.with_suffix(".json"),
+                lambda f: f.write(json.dumps(meta, indent=1, default=_jsonable).encode()))
+        return path
+
+
+def _jsonable(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    return str(o)
+
+
+def _atomic(target: Path, write) -> None:
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=target.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+def load_result(path) -> Result:
+    """Read a result written by :meth:`Result.save` (give the path with or without suffix,
+    or a directory holding ``result.npz``)."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "result"
+    if path.suffix in (".npz", ".json"):
+        path = path.with_suffix("")
+    npz, js = path.with_suffix(".npz"), path.with_suffix(".json")
+    for f in (npz, js):
+        if not f.exists():
+            raise FileNotFoundError(f"load_result: {f} does not exist (a result is a .npz "
+                                    f"and a .json written by Result.save)")
+    try:
+        meta = json.loads(js.read_text())
+        with np.load(npz, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (ValueError, OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"load_result: cannot read {path}: {exc}") from None
+    if meta.get("format") != _FORMAT or "t" not in arrays:
+        raise ValueError(f"load_result: {path} is not a phocp result (format "
+                         f"{meta.get('format')!r}, expected {_FORMAT!r})")
+    t = arrays.pop("t")
+    return Result(t, {k.replace("|", "/"): v for k, v in arrays.items()}, meta)

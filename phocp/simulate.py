@@ -1,0 +1,173 @@
+"""System -> Result: integrate the dynamics and record the outputs on a time grid.
+
+Two integrators, one set of equations (the two passes of :mod:`phocp.assemble`):
+
+- ``"idas"``: the implicit index-1 DAE itself (x, z, ode, alg), BDF;
+- ``"cvodes"``: the explicit form, z solved from the linear residual in closed form,
+  integrated with CVODES's Adams method, which suits these non-stiff models best
+  (several times faster at the same accuracy).
+
+``method="auto"`` takes CVODES when the algebraic unknowns are few (up to 24) and IDAS
+otherwise. The horizon is integrated in segments by one integrator whose time is shifted
+by a parameter; each segment starts from consistent algebraic values (one linear solve),
+and what the finished segments computed is kept if a later one fails or the user
+interrupts the run.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import casadi as ca
+import numpy as np
+
+from . import __version__
+from .assemble import System, assemble
+from .model import Model
+from .result import Result
+
+__all__ = ["simulate", "SimulationError", "SimulationInterrupted"]
+
+
+class SimulationError(RuntimeError):
+    """IDAS failed; ``result`` holds what was computed up to ``t_reached``."""
+
+    def __init__(self, message: str, result: Result, t_reached: float):
+        super().__init__(message)
+        self.result = result
+        self.t_reached = t_reached
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """The user stopped the run; ``result`` holds what was computed so far."""
+
+    def __init__(self, result: Result):
+        super().__init__(f"simulation interrupted at t = {result.t[-1]:g} s; "
+                         f"the result so far is in .result")
+        self.result = result
+
+
+def _positive(name: str, value) -> float:
+    if not isinstance(value, (int, float, np.floating)) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"simulate: {name} must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+METHODS = ("auto", "idas", "cvodes")
+
+
+def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dict) -> ca.Function:
+    offset, tau = ca.SX.sym("t_offset"), ca.SX.sym("tau")
+    if method == "idas":
+        d = system.dae
+        ode, alg = ca.substitute([d["ode"], d["alg"]], [d["t"]], [tau + offset])
+        dae = {"t": tau, "x": d["x"], "z": d["z"], "p": offset, "ode": ode, "alg": alg}
+        opts = dict(opts, calc_ic=True)
+    else:
+        d = system.explicit()
+        dae = {"t": tau, "x": d["x"], "p": offset,
+               "ode": ca.substitute(d["ode"], d["t"], tau + offset)}
+        opts = dict(opts, linear_multistep_method="adams")
+    return ca.integrator(method, method, dae, 0.0, grid, opts)
+
+
+def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-10,
+             method: str = "auto", max_steps: int = 100000, segment: float = 100.0,
+             progress: bool | None = None, x0=None) -> Result:
+    """Integrate ``system`` (a :class:`System`, or a :class:`Model` to assemble) from t = 0 to
+    ``t_final`` and sample the outputs every ``dt`` (the last sample falls on ``t_final``).
+
+    ``rtol``/``atol``: the integrator's tolerances. ``method``: "auto", "idas" or "cvodes"
+    (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
+    seconds of model time integrated between saves of what is done (restarts cost a little
+    accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
+    when the run takes over a second).
+    """
+    if isinstance(system, Model):
+        system = assemble(system)
+    if not isinstance(system, System):
+        raise TypeError(f"simulate: expected a phocp Model or System, got {type(system).__name__}")
+    t_final, dt = _positive("t_final", t_final), _positive("dt", dt)
+    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
+    segment = _positive("segment", segment)
+    if dt > t_final:
+        raise ValueError(f"simulate: dt = {dt:g} is longer than t_final = {t_final:g}")
+    if method not in METHODS:
+        raise ValueError(f"simulate: method must be one of {METHODS}, got {method!r}")
+    if method == "auto":
+        method = "cvodes" if len(system.z_names) <= 24 else "idas"
+    n = max(1, int(round(t_final / dt)))
+    grid = np.linspace(0.0, t_final, n + 1)
+    per = min(n, max(1, int(round(segment / (t_final / n)))))
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps)}
+    F = _shifted_integrator(system, method, grid[:per + 1], opts)
+    x = np.array(system.x0 if x0 is None else x0, dtype=float)
+    xs, zs = [x[:, None]], [system.consistent_z(0.0, x)[:, None]]
+    meta = {"model": system.name, "phocp_version": __version__, "method": method,
+            "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
+            "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names}
+    start = time.perf_counter()
+    k, error = 0, None
+    try:
+        while k < n:
+            m = min(per, n - k)
+            Fk = F if m == per else _shifted_integrator(system, method, grid[k:k + m + 1] - grid[k], opts)
+            try:
+                if method == "idas":
+                    r = Fk(x0=x, z0=system.consistent_z(grid[k], x), p=grid[k])
+                else:
+                    r = Fk(x0=x, p=grid[k])
+            except RuntimeError as exc:
+                error = exc
+                break
+            X = np.array(r["xf"])[:, 1:]
+            xs.append(X)
+            zs.append(np.array(r["zf"])[:, 1:] if method == "idas" else
+                      np.array(system.z_of().map(m)(grid[k + 1:k + m + 1].reshape(1, -1), X)))
+            x = xs[-1][:, -1]
+            k += m
+            _progress(progress, start, k / n, system.name)
+    except KeyboardInterrupt:
+        res = _collect(system, grid[:k + 1], xs, zs, meta, start, f"interrupted at t = {grid[k]:g}")
+        raise SimulationInterrupted(res) from None
+    status = "complete" if error is None else f"failed at t = {grid[k]:g}"
+    res = _collect(system, grid[:k + 1], xs, zs, meta, start, status)
+    if error is not None:
+        reason = str(error).strip().splitlines()[-1] if str(error).strip() else repr(error)
+        raise SimulationError(
+            f"{system.name}: {method.upper()} failed between t = {grid[k]:g} and {grid[min(k + per, n)]:g} s "
+            f"({reason}). The result up to t = {grid[k]:g} is kept in .result. What usually "
+            f"helps: a smaller rtol/atol ratio to the states' scale, a larger max_steps "
+            f"(now {max_steps}), or checking the drives and wrenches for discontinuities or "
+            f"singular poses.", res, grid[k])
+    return res
+
+
+def _progress(show: bool | None, start: float, frac: float, name: str) -> None:
+    elapsed = time.perf_counter() - start
+    if show is False or (show is None and (elapsed < 1.0 or not sys.stderr.isatty())):
+        return
+    bar = "#" * int(30 * frac)
+    sys.stderr.write(f"\r{name}: [{bar:<30}] {100 * frac:5.1f}% {elapsed:6.1f} s")
+    if frac >= 1:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def _collect(system: System, t, xs, zs, meta, start, status) -> Result:
+    X, Z = np.hstack(xs), np.hstack(zs)
+    N = X.shape[1]
+    Y = np.array(system.outputs.map(N)(t.reshape(1, -1), X, Z)) if N else np.zeros((0, 0))
+    data = {"x": X.T, "z": Z.T}
+    for key, (s, shape) in system.layout.items():
+        r, c = shape
+        block = Y[s:s + r * c, :]
+        if r * c == 1:
+            data[key] = block[0]
+        elif c == 1:
+            data[key] = block.T
+        else:
+            data[key] = block.reshape(c, r, N).transpose(2, 1, 0)
+    meta = dict(meta, status=status, wall_time_s=time.perf_counter() - start)
+    return Result(t, data, meta)

@@ -1,0 +1,63 @@
+"""Every problem script runs headless, and results/ still comes out of the code as committed."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from phocp import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = sorted(cli.problems())
+CHEAP_AT_FULL_LENGTH = ["pendulum", "base_flapping"]
+
+
+@pytest.mark.parametrize("name", PROBLEMS)
+def test_problem_runs_quick(name, tmp_path):
+    assert cli.main(["run", name, "--quick", "--no-show", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["problem"] == name and summary["quick"] is True
+    assert list(tmp_path.glob("*.png")), "a problem writes its figures"
+
+
+def _compare(new, old, path="metrics"):
+    """Same keys; numbers agree to 1e-6 relative, and numbers that are round-off-sized
+    (below 1e-6) stay round-off-sized. Wall times are not compared."""
+    if isinstance(old, dict):
+        assert set(new) == set(old), path
+        for k in old:
+            if not k.endswith("_s"):
+                _compare(new[k], old[k], f"{path}.{k}")
+    elif isinstance(old, list):
+        assert len(new) == len(old), path
+        for i, (a, b) in enumerate(zip(new, old)):
+            _compare(a, b, f"{path}[{i}]")
+    elif isinstance(old, float):
+        if abs(old) < 1e-6:
+            assert abs(new) < 1e-6, path
+        else:
+            assert np.isclose(new, old, rtol=1e-6), f"{path}: {new} != committed {old}"
+    else:
+        assert new == old, path
+
+
+@pytest.mark.parametrize("name", CHEAP_AT_FULL_LENGTH)
+def test_committed_results_are_current(name, tmp_path):
+    committed = json.loads((ROOT / "results" / name / "summary.json").read_text())
+    assert committed["command"] == f"phocp run {name}" and not committed["quick"]
+    cli.main(["run", name, "--no-show", "--out", str(tmp_path)])
+    fresh = json.loads((tmp_path / "summary.json").read_text())
+    _compare(fresh["metrics"], committed["metrics"])
+    assert fresh["parameters"] == committed["parameters"]
+    assert fresh["settings"] == committed["settings"]
+
+
+def test_every_problem_has_committed_results():
+    for name in PROBLEMS:
+        assert (ROOT / "results" / name / "summary.json").exists(), name
+
+
+def test_unknown_problem_is_refused(capsys):
+    assert cli.main(["run", "no_such_problem"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_problem" in err and "pendulum" in err
