@@ -86,6 +86,24 @@ def _links(model: Model) -> list[Link]:
     return links
 
 
+def _stand_rates(model: Model, links: list[Link]) -> dict:
+    """Initial rates of the stand's coordinates that give the parent its initial twist."""
+    root, stand = model.root, [L for L in links if L.stand]
+    if root.twist is None or not np.any(root.twist) or len(model.free) == 6:
+        return {}
+    # at q = 0 every stand frame is world-aligned at the parent's start, so the parent's
+    # body twist is Ad(H_stand_parent^-1) @ sum_j S_j qdot_j
+    H_sp = links[[L.name for L in links].index(root.name)].H0
+    J = lie.Ad(lie.H_inv(H_sp)) @ np.hstack([L.S for L in stand]) if stand else np.zeros((6, 0))
+    rates = np.linalg.lstsq(J, root.twist, rcond=None)[0] if stand else np.zeros(0)
+    miss = np.abs(J @ rates - root.twist).max()
+    if miss > 1e-12 * max(1.0, np.abs(root.twist).max()):
+        raise ModelError(model.name, [
+            f"parent {root.name!r}: initial twist {tuple(root.twist)} moves DOFs the test bed "
+            f"holds (free: {model.free}); give a twist the stand allows"])
+    return {L.name: float(r) for L, r in zip(stand, rates)}
+
+
 def _as_wrench(w, what: str):
     w = ca.vertcat(*w) if isinstance(w, (list, tuple)) else ca.SX(w)
     if w.numel() != 6:
@@ -182,6 +200,7 @@ def assemble(model: Model) -> System:
     H0w, T, Td, A = [None] * n, [None] * n, [None] * n, [None] * n
     q, qd, qdd = {}, {}, {}
     root = model.root
+    stand_rates = _stand_rates(model, links)
     for i, L in enumerate(links):
         Hp = ca.DM.eye(4) if L.parent < 0 else H0w[L.parent]
         Tp = ca.DM.zeros(6) if L.parent < 0 else T[L.parent]
@@ -209,7 +228,7 @@ def assemble(model: Model) -> System:
                 qd[i] = L.drive.rate(t)
                 qdd[i] = ca.jacobian(qd[i], t)
             else:
-                qd[i] = state(f"qdot:{L.name}", 1, 0.0)
+                qd[i] = state(f"qdot:{L.name}", 1, stand_rates.get(L.name, 0.0))
                 qdd[i] = unknown(f"qddot:{L.name}", 1)
                 rates[f"qdot:{L.name}"] = qdd[i]
             if exact is None:

@@ -1,0 +1,76 @@
+"""Drives and external wrenches: exact answers where they exist, failures that keep results."""
+import casadi as ca
+import numpy as np
+import pytest
+
+import phocp as ph
+from phocp import inertia, lie, profiles
+
+
+def hinge(drive, free=()):
+    m = ph.Model("hinge", gravity=0.0)
+    m.parent("base", inertia=inertia.sphere(2.0, 0.1))
+    m.testbed(free=free)
+    m.child("arm", parent="base", joint=ph.Revolute(axis=(0, 0, 1)), inertia=inertia.rod(0.3, 0.4, "x"),
+            pose=ph.pose((0.2, 0, 0)), drive=drive)
+    return m
+
+
+def test_constant_torque_gives_uniform_acceleration():
+    """tau = 0.01 N m on a rod about its end: q = tau t^2 / (2 I), I = m L^2 / 3."""
+    res = ph.simulate(hinge(ph.Effort(profiles.constant(0.01, "effort"))), 1.0, 0.1, rtol=1e-12, atol=1e-14)
+    I = 0.3 * 0.4 ** 2 / 3
+    assert np.allclose(res.q("arm"), 0.01 * res.t ** 2 / (2 * I), rtol=1e-9, atol=1e-14)
+    assert np.allclose(res.work(), 0.01 * res.q("arm"), rtol=1e-9, atol=1e-14)
+
+
+def test_spring_damper_oscillates_at_its_natural_frequency():
+    k, I = 0.02, 0.3 * 0.4 ** 2 / 3
+    m = hinge(ph.SpringDamper(k=k, c=0.0, rest=0.1))
+    res = ph.simulate(m, 2.0, 0.01, rtol=1e-12, atol=1e-14)
+    assert np.allclose(res.q("arm"), 0.1 * (1 - np.cos(np.sqrt(k / I) * res.t)), atol=1e-9)
+    assert np.max(np.abs(res.energy_balance())) < 1e-11  # the spring's energy is in E
+
+
+def test_world_and_body_wrenches_agree():
+    """A force given in world coordinates (about the world origin) and the same force given
+    in the body frame move the free body the same way; momentum grows by F t."""
+    F = np.array([0.0, 0.0, 0.0, 0.3, -0.2, 0.1])
+
+    def build(frame):
+        m = ph.Model("pushed", gravity=0.0)
+        m.parent("body", inertia=inertia.box(1.5, (0.2, 0.3, 0.1)), pose=ph.pose((0, 0, 0), (0.2, 0.1, 0.3)))
+        if frame == "world":  # force through the body origin: moment o x f about the world origin
+            m.wrench("body", lambda t, H, T: ca.vertcat(ca.cross(H[0:3, 3], F[3:]), F[3:]), frame="world")
+        else:
+            m.wrench("body", lambda t, H, T: ca.vertcat(ca.DM.zeros(3), H[0:3, 0:3].T @ F[3:]))
+        return m
+    a, b = ph.simulate(build("world"), 1.0, 0.1, rtol=1e-12, atol=1e-14), ph.simulate(build("body"), 1.0, 0.1, rtol=1e-12, atol=1e-14)
+    assert np.allclose(a.pose("body"), b.pose("body"), atol=1e-10)
+    assert np.allclose(a.momentum("body", "world")[:, 3:], np.outer(a.t, F[3:]), atol=1e-10)
+    assert np.max(np.abs(a.energy_balance())) < 1e-10
+
+
+def test_initial_twist_on_a_stand():
+    """A parent given an initial twist on a yaw stand spins at that rate (nothing acts)."""
+    m = ph.Model("spin", gravity=0.0)
+    m.parent("body", inertia=inertia.box(1.0, (0.3, 0.2, 0.1)), twist=(0, 0, 2.0, 0, 0, 0))
+    m.testbed(free=("rz",))
+    res = ph.simulate(m, 1.0, 0.1, rtol=1e-12, atol=1e-14)
+    assert np.allclose(res.rpy("body")[:, 2], 2.0 * res.t, atol=1e-10)
+    bad = ph.Model("spin", gravity=0.0)
+    bad.parent("body", inertia=inertia.box(1.0, (0.3, 0.2, 0.1)), twist=(1.0, 0, 0, 0, 0, 0))
+    bad.testbed(free=("rz",))
+    with pytest.raises(ph.ModelError, match="test bed holds"):
+        ph.assemble(bad)
+
+
+def test_failed_run_keeps_what_it_had():
+    """An effort that turns NaN at t = 0.55 stops the run with a SimulationError that says
+    where, and keeps the samples before it."""
+    drive = ph.Effort(lambda t, q, qd: ca.sqrt(0.55 - t) * 1e-3)
+    with pytest.raises(ph.SimulationError) as e:
+        ph.simulate(hinge(drive), 1.0, 0.05, segment=0.25)
+    assert 0.45 <= e.value.t_reached <= 0.55
+    assert e.value.result.t[-1] == pytest.approx(e.value.t_reached)
+    assert "failed" in str(e.value) and "hinge" in str(e.value)
