@@ -136,6 +136,7 @@ class System:
     residual_jac: ca.Function
     bodies: list[str] = field(default_factory=list)
     joints: list[str] = field(default_factory=list)
+    _explicit: dict | None = field(default=None, repr=False)
 
     @property
     def name(self) -> str:
@@ -144,7 +145,7 @@ class System:
     def explicit(self) -> dict:
         """The same dynamics as an ODE: ``z`` solved from the linear residual in closed form,
         ``{"t", "x", "ode", "z"}`` (``z`` as an expression of t and x). Built once, cached."""
-        if getattr(self, "_explicit", None) is None:
+        if self._explicit is None:
             d = self.dae
             M = ca.jacobian(d["alg"], d["z"])
             b = ca.substitute(d["alg"], d["z"], ca.DM.zeros(d["z"].shape))
@@ -198,7 +199,8 @@ def assemble(model: Model) -> System:
 
     n = len(links)
     H0w, T, Td, A = [None] * n, [None] * n, [None] * n, [None] * n
-    q, qd, qdd = {}, {}, {}
+    q, qd, qdd, Sc = {}, {}, {}, {}
+    children = {i: [k for k, C in enumerate(links) if C.parent == i] for i in range(n)}
     root = model.root
     stand_rates = _stand_rates(model, links)
     for i, L in enumerate(links):
@@ -235,9 +237,9 @@ def assemble(model: Model) -> System:
                 rates[f"q:{L.name}"] = qd[i]
             H_pc = lie.exp_twist(S, q[i]) @ ca.DM(L.H0)
             A[i] = lie.Ad(lie.H_inv(H_pc))
-            Sc = ca.DM(lie.Ad(lie.H_inv(L.H0)) @ L.S[:, 0])
+            Sc[i] = ca.DM(lie.Ad(lie.H_inv(L.H0)) @ L.S[:, 0])  # S_c^{c,p} = A S (4.9)
             T[i] = A[i] @ (Tp + S * qd[i])
-            Td[i] = lie.ad(T[i]) @ Sc * qd[i] + A[i] @ Tdp + Sc * qdd[i]
+            Td[i] = lie.ad(T[i]) @ Sc[i] * qd[i] + A[i] @ Tdp + Sc[i] * qdd[i]
         H0w[i] = Hp @ H_pc
 
     # backward pass: the wrench each joint supplies to its child (4.3), children first
@@ -259,9 +261,8 @@ def assemble(model: Model) -> System:
                 We = lie.Ad(H0w[i]).T @ We
             Wi -= We
             ext_power.setdefault(L.name, []).append(ca.dot(We, T[i]))
-        for k in range(i + 1, n):
-            if links[k].parent == i:
-                Wi += A[k].T @ W[k]
+        for k in children[i]:
+            Wi += A[k].T @ W[k]
         W[i] = Wi
 
     # residuals and joint efforts
@@ -271,8 +272,7 @@ def assemble(model: Model) -> System:
             alg.append(W[i])
         if not L.moves:
             continue
-        Sc = ca.DM(lie.Ad(lie.H_inv(L.H0)) @ L.S[:, 0])
-        transmitted = ca.dot(Sc, W[i])
+        transmitted = ca.dot(Sc[i], W[i])
         if L.prescribed:
             effort[i] = transmitted
             drive_power[i] = effort[i] * qd[i]
@@ -280,9 +280,9 @@ def assemble(model: Model) -> System:
             drive = L.drive if L.drive is not None else Drive()
             effort[i] = drive.effort(t, q[i], qd[i])
             alg.append(transmitted - effort[i])
-            V = drive.potential(q[i])
-            potential_joint[i] = V
-            drive_power[i] = (effort[i] + ca.jacobian(V, q[i])) * qd[i]
+            if L.drive is not None:  # booked: the drive's power less what its potential stores
+                potential_joint[i] = drive.potential(q[i])
+                drive_power[i] = (effort[i] + ca.jacobian(potential_joint[i], q[i])) * qd[i]
 
     # work done on the model: drives and external wrenches, integrated as states
     work_drive, work_ext = {}, {}

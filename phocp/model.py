@@ -225,5 +225,23 @@ class Model:
                 problems += b.drive.problems(b.name)
         return problems
 
+    def describe(self) -> dict:
+        """The model as plain numbers and names (saved with every result)."""
+        def part(obj):
+            if obj is None:
+                return None
+            fields = {k: getattr(v, "label", v) if callable(v) else v
+                      for k, v in getattr(obj, "__dict__", {}).items()}
+            return {"type": type(obj).__name__, **fields}
+        return {"name": self.name, "gravity": self.gravity, "free": list(self.free),
+                "compensated": list(self.compensated),
+                "wrenches": [{"body": w.body, "frame": w.frame} for w in self.wrenches],
+                "bodies": [{"name": b.name, "parent": b.parent,
+                            "inertia": np.asarray(b.inertia, float).tolist(),
+                            "pose": np.asarray(b.pose, float).tolist(),
+                            "joint": part(b.joint), "drive": part(b.drive),
+                            "twist": None if b.twist is None else b.twist.tolist()}
+                           for b in self.bodies]}
+
     def __repr__(self):
         return f"Model({self.name!r}, bodies={self.names}, free={self.free})"

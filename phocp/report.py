@@ -13,8 +13,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from . import __version__
 from .result import _atomic, _jsonable
 
@@ -65,7 +63,3 @@ class Timer:
     def __exit__(self, *exc):
         self.s = time.perf_counter() - self._t0
         return False
-
-
-def max_abs(a) -> float:
-    return float(np.max(np.abs(a))) if np.size(a) else 0.0

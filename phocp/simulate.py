@@ -82,7 +82,11 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
     seconds of model time integrated between saves of what is done (restarts cost a little
     accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
-    when the run takes over a second).
+    when the run takes over a second). ``x0``: a start state in the order of
+    ``system.x_names`` (default ``system.x0``: joints at 0, the parent at its pose).
+
+    Raises :class:`SimulationError` (the result so far in ``.result``) when the integrator
+    fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
     """
     if isinstance(system, Model):
         system = assemble(system)
@@ -102,11 +106,15 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     per = min(n, max(1, int(round(segment / (t_final / n)))))
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps)}
     F = _shifted_integrator(system, method, grid[:per + 1], opts)
-    x = np.array(system.x0 if x0 is None else x0, dtype=float)
+    x = np.array(system.x0 if x0 is None else x0, dtype=float).reshape(-1)
+    if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
+        raise ValueError(f"simulate: x0 must be {system.x0.size} finite numbers in the order of "
+                         f"system.x_names, got shape {x.shape}")
     xs, zs = [x[:, None]], [system.consistent_z(0.0, x)[:, None]]
     meta = {"model": system.name, "phocp_version": __version__, "method": method,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
-            "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names}
+            "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
+            "model_description": system.model.describe()}
     start = time.perf_counter()
     k, error = 0, None
     try:

@@ -15,6 +15,9 @@ def test_save_load_round_trip(tmp_path):
         assert np.array_equal(back.data[k], res.data[k])
     assert back.meta["model"] == "base_flapping" and back.meta["rtol"] == 1e-8
     assert back.meta["phocp_version"] == ph.__version__
+    described = back.meta["model_description"]
+    assert [b["name"] for b in described["bodies"]] == ["body", "wing_L", "wing_R"]
+    assert described["bodies"][1]["drive"]["profile"].startswith("sine")
     assert "base_flapping" in back.summary()
 
 
