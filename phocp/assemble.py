@@ -151,13 +151,13 @@ class System:
             b = ca.substitute(d["alg"], d["z"], ca.DM.zeros(d["z"].shape))
             z = ca.solve(M, -b) if d["z"].numel() else ca.SX(0, 1)
             self._explicit = {"t": d["t"], "x": d["x"], "z": z,
-                              "ode": ca.substitute(d["ode"], d["z"], z)}
+                              "ode": ca.substitute(d["ode"], d["z"], z),
+                              "z_of": ca.Function("z_of", [d["t"], d["x"]], [z], ["t", "x"], ["z"])}
         return self._explicit
 
     def z_of(self) -> ca.Function:
         """``Function(t, x) -> z`` of the explicit form."""
-        d = self.explicit()
-        return ca.Function("z_of", [d["t"], d["x"]], [d["z"]], ["t", "x"], ["z"])
+        return self.explicit()["z_of"]
 
     def consistent_z(self, t: float, x) -> np.ndarray:
         """The algebraic unknowns that satisfy ``alg = 0`` at (t, x): one linear solve."""
