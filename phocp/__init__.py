@@ -4,8 +4,9 @@ __version__ = "0.1.0"
 
 from . import inertia, lie, profiles
 from .assemble import System, assemble
-from .drives import Drive, Effort, SpringDamper, Velocity
-from .joints import Fixed, Joint, Prismatic, Revolute, Screw
+from .drives import Drive, Effort, Input, SpringDamper, Velocity
+from .joints import (Cylindrical, Fixed, Free6, Joint, MultiDof, Planar, Prismatic, Revolute, Screw,
+                     Spherical, Universal)
 from .model import TESTBED_DOFS, Model, ModelError, pose
 from .result import Result, load_result
 from .simulate import SimulationError, SimulationInterrupted, simulate
@@ -14,7 +15,8 @@ __all__ = [
     "__version__", "inertia", "lie", "profiles",
     "Model", "ModelError", "pose", "TESTBED_DOFS",
     "Joint", "Revolute", "Prismatic", "Screw", "Fixed",
-    "Drive", "Velocity", "Effort", "SpringDamper",
+    "MultiDof", "Universal", "Spherical", "Cylindrical", "Planar", "Free6",
+    "Drive", "Velocity", "Effort", "SpringDamper", "Input",
     "System", "assemble", "simulate", "SimulationError", "SimulationInterrupted",
     "Result", "load_result",
 ]

@@ -42,7 +42,7 @@ _STAND_ORDER = ("x", "y", "z", "rz", "ry", "rx")
 
 @dataclass(frozen=True)
 class Link:
-    """A resolved node of the tree: ``S`` (6 x dof, parent frame, dof 0 or 1), ``H0`` the
+    """A resolved node of the tree: ``S`` (6 x dof unit twists, parent frame), ``H0`` the
     pose in the parent link at q = 0, ``parent`` an index (-1 is the world)."""
     name: str
     parent: int
@@ -54,12 +54,8 @@ class Link:
     free_flyer: bool = False
 
     @property
-    def moves(self) -> bool:
-        return self.S.shape[1] > 0
-
-    @property
     def prescribed(self) -> bool:
-        return self.moves and self.drive is not None and self.drive.prescribed
+        return self.S.shape[1] > 0 and self.drive is not None and self.drive.prescribed
 
 
 def _links(model: Model) -> list[Link]:
@@ -121,7 +117,8 @@ class System:
       by drives and external wrenches (so the energy balance is integrated under error
       control). ``z`` holds the free parent's twist rate and the unprescribed joints'
       accelerations (see the module docstring).
-    - ``x_names``/``z_names``: one label per entry. ``outputs``: ``Function(t, x, z) -> y``,
+    - ``u``: inputs of :class:`phocp.Input` drives (empty otherwise), labelled ``u_names``.
+    - ``x_names``/``z_names``: one label per entry. ``outputs``: ``Function(t, x, z, u) -> y``,
       with ``layout[key] = (start, shape)`` slicing y (poses, twists, momenta, joint
       quantities, energies, powers).
     """
@@ -136,6 +133,7 @@ class System:
     residual_jac: ca.Function
     bodies: list[str] = field(default_factory=list)
     joints: list[str] = field(default_factory=list)
+    u_names: list[str] = field(default_factory=list)
     _explicit: dict | None = field(default=None, repr=False)
 
     @property
@@ -150,18 +148,20 @@ class System:
             M = ca.jacobian(d["alg"], d["z"])
             b = ca.substitute(d["alg"], d["z"], ca.DM.zeros(d["z"].shape))
             z = ca.solve(M, -b) if d["z"].numel() else ca.SX(0, 1)
-            self._explicit = {"t": d["t"], "x": d["x"], "z": z,
+            self._explicit = {"t": d["t"], "x": d["x"], "u": d["u"], "z": z,
                               "ode": ca.substitute(d["ode"], d["z"], z),
-                              "z_of": ca.Function("z_of", [d["t"], d["x"]], [z], ["t", "x"], ["z"])}
+                              "z_of": ca.Function("z_of", [d["t"], d["x"], d["u"]], [z],
+                                                  ["t", "x", "u"], ["z"])}
         return self._explicit
 
     def z_of(self) -> ca.Function:
-        """``Function(t, x) -> z`` of the explicit form."""
+        """``Function(t, x, u) -> z`` of the explicit form."""
         return self.explicit()["z_of"]
 
-    def consistent_z(self, t: float, x) -> np.ndarray:
-        """The algebraic unknowns that satisfy ``alg = 0`` at (t, x): one linear solve."""
-        M, b = (np.array(v, dtype=float) for v in self.residual_jac(t, x))
+    def consistent_z(self, t: float, x, u=None) -> np.ndarray:
+        """The algebraic unknowns that satisfy ``alg = 0`` at (t, x, u): one linear solve."""
+        u = np.zeros(len(self.u_names)) if u is None else u
+        M, b = (np.array(v, dtype=float) for v in self.residual_jac(t, x, u))
         if M.size == 0:
             return np.zeros(0)
         ev = np.linalg.eigvalsh(0.5 * (M + M.T))
@@ -174,6 +174,44 @@ class System:
         return np.linalg.solve(M, -b).reshape(-1)
 
 
+class _Vars:
+    """Collects the DAE's named symbols: states (with start values and rates), algebraic
+    unknowns and inputs, in the order they are made."""
+
+    def __init__(self):
+        self.x, self.x_names, self.x0, self.rates = [], [], [], {}
+        self.z, self.z_names, self.u, self.u_names = [], [], [], []
+
+    @staticmethod
+    def _labels(label, size):
+        return [label] if size == 1 else [f"{label}[{i}]" for i in range(size)]
+
+    def state(self, label, size, init, rate=None):
+        s = ca.SX.sym(label, size)
+        self.x.append((label, s))
+        self.x_names += self._labels(label, size)
+        self.x0 += np.broadcast_to(np.asarray(init, dtype=float), (size,)).tolist()
+        if rate is not None:
+            self.rates[label] = rate
+        return s
+
+    def unknown(self, label, size):
+        s = ca.SX.sym(label, size)
+        self.z.append(s)
+        self.z_names += self._labels(label, size)
+        return s
+
+    def input(self, label, size):
+        s = ca.SX.sym(label, size)
+        self.u.append(s)
+        self.u_names += self._labels(label, size)
+        return s
+
+
+def _vcat(parts):
+    return ca.vertcat(*parts) if parts else ca.SX(0, 1)
+
+
 def assemble(model: Model) -> System:
     """Build the model's DAE and output functions (the one place CasADi symbols are made)."""
     model.validate()
@@ -181,125 +219,107 @@ def assemble(model: Model) -> System:
     g = float(model.gravity)
     A_grv = ca.DM([0, 0, 0, 0, 0, -g])
     t = ca.SX.sym("t")
-    xs, x_names, x0, rates = [], [], [], {}
-    zs, z_names = [], []
-
-    def state(label, size, init):
-        s = ca.SX.sym(label, size)
-        xs.append((label, s))
-        x_names.extend([label] if size == 1 else [f"{label}[{i}]" for i in range(size)])
-        x0.extend(np.atleast_1d(init).tolist())
-        return s
-
-    def unknown(label, size):
-        s = ca.SX.sym(label, size)
-        zs.append(s)
-        z_names.extend([label] if size == 1 else [f"{label}[{i}]" for i in range(size)])
-        return s
-
+    v = _Vars()
     n = len(links)
     H0w, T, Td, A = [None] * n, [None] * n, [None] * n, [None] * n
-    q, qd, qdd, Sc = {}, {}, {}, {}
+    q, qd, qdd, J = {}, {}, {}, {}
     children = {i: [k for k, C in enumerate(links) if C.parent == i] for i in range(n)}
     root = model.root
     stand_rates = _stand_rates(model, links)
+
+    # forward pass: poses, twists and twist rates, parents first (4.9)
     for i, L in enumerate(links):
         Hp = ca.DM.eye(4) if L.parent < 0 else H0w[L.parent]
         Tp = ca.DM.zeros(6) if L.parent < 0 else T[L.parent]
         Tdp = ca.DM.zeros(6) if L.parent < 0 else Td[L.parent]
         if L.free_flyer:
-            quat = state(f"quat:{L.name}", 4, lie.R_to_quat(L.H0[:3, :3]))
-            pos = state(f"pos:{L.name}", 3, L.H0[:3, 3])
-            T[i] = state(f"twist:{L.name}", 6, np.zeros(6) if root.twist is None else root.twist)
-            Td[i] = unknown(f"twist_rate:{L.name}", 6)
+            quat = v.state(f"quat:{L.name}", 4, lie.R_to_quat(L.H0[:3, :3]))
+            pos = v.state(f"pos:{L.name}", 3, L.H0[:3, 3])
+            T[i] = v.state(f"twist:{L.name}", 6, 0.0 if root.twist is None else root.twist)
+            Td[i] = v.unknown(f"twist_rate:{L.name}", 6)
             R = lie.quat_to_R(quat)
             H0w[i] = lie.homogeneous(R, pos)
-            rates[f"quat:{L.name}"] = lie.quat_rate(quat, T[i][0:3])
-            rates[f"pos:{L.name}"] = R @ T[i][3:6]
-            rates[f"twist:{L.name}"] = Td[i]
+            v.rates.update({f"quat:{L.name}": lie.quat_rate(quat, T[i][0:3]),
+                            f"pos:{L.name}": R @ T[i][3:6], f"twist:{L.name}": Td[i]})
             continue
-        if not L.moves:
+        k = L.S.shape[1]
+        if k == 0:
             H_pc = ca.DM(L.H0)
             A[i] = ca.DM(lie.Ad(lie.H_inv(L.H0)))
             T[i], Td[i] = A[i] @ Tp, A[i] @ Tdp
-        else:
-            S = ca.DM(L.S[:, 0])
-            exact = L.drive.angle(t) if L.prescribed else None
-            q[i] = exact if exact is not None else state(f"q:{L.name}", 1, 0.0)
-            if L.prescribed:
-                qd[i] = L.drive.rate(t)
-                qdd[i] = ca.jacobian(qd[i], t)
-            else:
-                qd[i] = state(f"qdot:{L.name}", 1, stand_rates.get(L.name, 0.0))
-                qdd[i] = unknown(f"qddot:{L.name}", 1)
-                rates[f"qdot:{L.name}"] = qdd[i]
-            if exact is None:
-                rates[f"q:{L.name}"] = qd[i]
-            H_pc = lie.exp_twist(S, q[i]) @ ca.DM(L.H0)
-            A[i] = lie.Ad(lie.H_inv(H_pc))
-            Sc[i] = ca.DM(lie.Ad(lie.H_inv(L.H0)) @ L.S[:, 0])  # S_c^{c,p} = A S (4.9)
-            T[i] = A[i] @ (Tp + S * qd[i])
-            Td[i] = lie.ad(T[i]) @ Sc[i] * qd[i] + A[i] @ Tdp + Sc[i] * qdd[i]
+            H0w[i] = Hp @ H_pc
+            continue
+        q[i], qd[i], qdd[i] = _joint_motion(L, t, v, stand_rates.get(L.name, 0.0))
+        # product of exponentials and its exact Jacobian (joints module docstring)
+        P, V, Jdot_qd, cols = ca.DM.eye(4), ca.DM.zeros(6), ca.DM.zeros(6), []
+        for j in range(k):
+            Sj = ca.DM(L.S[:, j])
+            Jj = lie.Ad(P) @ Sj if j else Sj
+            Jdot_qd = Jdot_qd + lie.ad(V) @ Jj * qd[i][j]
+            V = V + Jj * qd[i][j]
+            cols.append(Jj)
+            P = P @ lie.exp_twist(Sj, q[i][j])
+        J[i] = ca.horzcat(*cols)
+        H_pc = P @ ca.DM(L.H0)
+        A[i] = lie.Ad(lie.H_inv(H_pc))
+        T[i] = A[i] @ (Tp + V)
+        Td[i] = A[i] @ (Tdp - lie.ad(V) @ Tp + Jdot_qd + J[i] @ qdd[i])
         H0w[i] = Hp @ H_pc
 
     # backward pass: the wrench each joint supplies to its child (4.3), children first
     W = [None] * n
     ext_power = {}
-    wrench_of = {}
-    for w in model.wrenches:
-        wrench_of.setdefault(w.body, []).append(w)
     for i in reversed(range(n)):
         L = links[i]
         G = ca.DM(L.G)
         Wi = G @ Td[i] - lie.ad(T[i]).T @ (G @ T[i])
-        if g and not L.stand:
-            if L.name not in model.compensated:  # compensated: gravity and its opposite cancel
-                Wi -= G @ lie.Ad(lie.H_inv(H0w[i])) @ A_grv  # (4.2), (4.4)
-        for w in wrench_of.get(L.name, []):
+        if g and not L.stand and L.name not in model.compensated:
+            Wi -= G @ lie.Ad(lie.H_inv(H0w[i])) @ A_grv  # (4.2), (4.4); compensated: weightless
+        for w in (w for w in model.wrenches if w.body == L.name):
             We = _as_wrench(w.fn(t, H0w[i], T[i]), f"wrench on {L.name!r}")
             if w.frame == "world":
                 We = lie.Ad(H0w[i]).T @ We
             Wi -= We
             ext_power.setdefault(L.name, []).append(ca.dot(We, T[i]))
-        for k in children[i]:
-            Wi += A[k].T @ W[k]
+        for c in children[i]:
+            Wi += A[c].T @ W[c]
         W[i] = Wi
 
-    # residuals and joint efforts
+    # residuals, joint efforts, and the power each drive books as work
     alg, effort, drive_power, potential_joint = [], {}, {}, {}
     for i, L in enumerate(links):
         if L.free_flyer:
             alg.append(W[i])
-        if not L.moves:
+        if i not in q:
             continue
-        transmitted = ca.dot(Sc[i], W[i])
-        if L.prescribed:
+        transmitted = (A[i] @ J[i]).T @ W[i]  # tau_j = S_c,j^T W_c (4.5)
+        drive = L.drive if L.drive is not None else Drive()
+        if L.prescribed or drive.input == "acceleration":
             effort[i] = transmitted
-            drive_power[i] = effort[i] * qd[i]
+            drive_power[i] = ca.dot(effort[i], qd[i])
+            continue
+        if drive.input == "effort":
+            effort[i] = v.input(f"u:{L.name}", L.S.shape[1])
         else:
-            drive = L.drive if L.drive is not None else Drive()
             effort[i] = drive.effort(t, q[i], qd[i])
-            alg.append(transmitted - effort[i])
-            if L.drive is not None:  # booked: the drive's power less what its potential stores
-                potential_joint[i] = drive.potential(q[i])
-                drive_power[i] = (effort[i] + ca.jacobian(potential_joint[i], q[i])) * qd[i]
+            if effort[i].numel() != L.S.shape[1]:
+                raise ModelError(model.name, [f"drive of {L.name!r}: effort has {effort[i].numel()} "
+                                              f"component(s), its joint {L.S.shape[1]}"])
+        alg.append(transmitted - effort[i])
+        if L.drive is not None:  # booked: the drive's power less what its potential stores
+            potential_joint[i] = drive.potential(q[i])
+            drive_power[i] = ca.dot(effort[i] + ca.gradient(potential_joint[i], q[i]), qd[i])
 
-    # work done on the model: drives and external wrenches, integrated as states
-    work_drive, work_ext = {}, {}
-    for i, P in drive_power.items():
-        work_drive[i] = state(f"work:{links[i].name}", 1, 0.0)
-        rates[f"work:{links[i].name}"] = P
-    for b, Ps in ext_power.items():
-        work_ext[b] = state(f"work_ext:{b}", 1, 0.0)
-        rates[f"work_ext:{b}"] = sum(Ps)
+    # work done on the model by drives and external wrenches, integrated under error control
+    work_drive = {i: v.state(f"work:{links[i].name}", 1, 0.0, P) for i, P in drive_power.items()}
+    work_ext = {b: v.state(f"work_ext:{b}", 1, 0.0, sum(Ps)) for b, Ps in ext_power.items()}
 
-    x = ca.vertcat(*[s for _, s in xs])
-    z = ca.vertcat(*zs) if zs else ca.SX(0, 1)
-    ode = ca.vertcat(*[rates[label] for label, _ in xs])
-    alg = ca.vertcat(*alg) if alg else ca.SX(0, 1)
-    dae = {"t": t, "x": x, "z": z, "ode": ode, "alg": alg}
+    x = ca.vertcat(*[s for _, s in v.x])
+    z, u, alg = _vcat(v.z), _vcat(v.u), _vcat(alg)
+    dae = {"t": t, "x": x, "z": z, "u": u,
+           "ode": ca.vertcat(*[v.rates[label] for label, _ in v.x]), "alg": alg}
 
-    # outputs
+    # outputs, one flat vector sliced by layout
     ys, layout = [], {}
 
     def out(key, expr):
@@ -311,49 +331,59 @@ def assemble(model: Model) -> System:
     kin_total, pot_total = 0, 0
     for i in user:
         L = links[i]
-        G = ca.DM(L.G)
-        P = G @ T[i]
-        out(f"pose/{L.name}", H0w[i])
-        out(f"twist/{L.name}", T[i])
-        out(f"twist_rate/{L.name}", Td[i])
-        out(f"momentum/{L.name}", P)
-        out(f"momentum_world/{L.name}", lie.Ad(lie.H_inv(H0w[i])).T @ P)
-        out(f"wrench/{L.name}", W[i])
-        kin = 0.5 * ca.dot(T[i], P)
-        m = _inertia.mass(L.G)
+        P = ca.DM(L.G) @ T[i]
+        weight = 0 if L.name in model.compensated else _inertia.mass(L.G) * g
         r = _inertia.com(L.G)
-        weight = 0 if L.name in model.compensated else m * g
+        kin = 0.5 * ca.dot(T[i], P)
         pot = weight * (H0w[i] @ ca.DM([r[0], r[1], r[2], 1]))[2] + potential_joint.get(i, 0)
-        out(f"kinetic/{L.name}", kin)
-        out(f"potential/{L.name}", pot)
+        for key, expr in (("pose", H0w[i]), ("twist", T[i]), ("twist_rate", Td[i]),
+                          ("momentum", P), ("momentum_world", lie.Ad(lie.H_inv(H0w[i])).T @ P),
+                          ("wrench", W[i]), ("kinetic", kin), ("potential", pot)):
+            out(f"{key}/{L.name}", expr)
         kin_total, pot_total = kin_total + kin, pot_total + pot
-    for i, L in enumerate(links):
-        if not L.moves:
-            continue
-        out(f"q/{L.name}", q[i])
-        out(f"qdot/{L.name}", qd[i])
-        out(f"qddot/{L.name}", qdd[i])
-        out(f"effort/{L.name}", effort[i])
+    for i in q:
+        L = links[i]
         Tp = ca.DM.zeros(6) if L.parent < 0 else T[L.parent]
         # power into the joint from its actuator, parent and child ports: zero (4.5-4.12)
-        out(f"power_residual/{L.name}",
-            effort[i] * qd[i] + ca.dot(Tp, A[i].T @ W[i]) - ca.dot(T[i], W[i]))
+        residual = ca.dot(effort[i], qd[i]) + ca.dot(Tp, A[i].T @ W[i]) - ca.dot(T[i], W[i])
+        for key, expr in (("q", q[i]), ("qdot", qd[i]), ("qddot", qdd[i]), ("effort", effort[i]),
+                          ("power_residual", residual)):
+            out(f"{key}/{L.name}", expr)
     i_root = next(i for i, L in enumerate(links) if L.name == root.name)
     if not links[i_root].free_flyer:  # the stand's wrench on the parent, parent frame
         out("reaction", W[i_root])
-    work_total = sum(work_drive.values(), ca.SX(0)) + sum(work_ext.values(), ca.SX(0))
     for i, s in work_drive.items():
         out(f"work/{links[i].name}", s)
     for b, s in work_ext.items():
         out(f"work_ext/{b}", s)
     out("kinetic", kin_total)
     out("potential", pot_total)
-    out("work", work_total)
-    outputs = ca.Function("outputs", [t, x, z], [ca.vertcat(*ys)], ["t", "x", "z"], ["y"])
+    out("work", sum(work_drive.values(), ca.SX(0)) + sum(work_ext.values(), ca.SX(0)))
+    outputs = ca.Function("outputs", [t, x, z, u], [ca.vertcat(*ys)], ["t", "x", "z", "u"], ["y"])
     M = ca.jacobian(alg, z)
     b = ca.substitute(alg, z, ca.DM.zeros(z.shape))
-    residual_jac = ca.Function("residual_jac", [t, x], [M, b], ["t", "x"], ["M", "b"])
-    system = System(model, links, dae, x_names, z_names, np.array(x0, float), outputs, layout,
-                    residual_jac, [links[i].name for i in user],
-                    [L.name for L in links if L.moves])
-    return system
+    residual_jac = ca.Function("residual_jac", [t, x, u], [M, b], ["t", "x", "u"], ["M", "b"])
+    return System(model, links, dae, v.x_names, v.z_names, np.array(v.x0, float), outputs,
+                  layout, residual_jac, [links[i].name for i in user],
+                  [links[i].name for i in q], v.u_names)
+
+
+def _joint_motion(L: Link, t, v: _Vars, stand_rate: float):
+    """q, qdot, qddot of a moving joint as expressions, making the states, unknowns and
+    inputs its drive needs: prescribed (closed form where the profile has one), input
+    acceleration, or dynamic (acceleration an algebraic unknown)."""
+    k = L.S.shape[1]
+    if L.prescribed:
+        exact = L.drive.angle(t)
+        qd = L.drive.rate(t)
+        q = exact if exact is not None else v.state(f"q:{L.name}", k, 0.0, qd)
+        return q, qd, ca.jacobian(qd, t)
+    q = v.state(f"q:{L.name}", k, 0.0)
+    qd = v.state(f"qdot:{L.name}", k, stand_rate, None)
+    v.rates[f"q:{L.name}"] = qd
+    if L.drive is not None and L.drive.input == "acceleration":
+        qdd = v.input(f"u:{L.name}", k)
+    else:
+        qdd = v.unknown(f"qddot:{L.name}", k)
+    v.rates[f"qdot:{L.name}"] = qdd
+    return q, qd, qdd

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import lie
 
-__all__ = ["point", "sphere", "cylinder", "box", "rod", "plate", "ellipsoid", "from_parts",
+__all__ = ["massless", "point", "sphere", "cylinder", "box", "rod", "plate", "ellipsoid", "from_parts",
            "shift", "rotate", "transform", "mass", "com", "rotational", "check"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
@@ -39,6 +39,12 @@ def from_parts(m: float, J_c=None, r=(0.0, 0.0, 0.0)) -> np.ndarray:
 
 def _principal(m: float, moments) -> np.ndarray:
     return from_parts(m, np.diag(moments))
+
+
+def massless() -> np.ndarray:
+    """No inertia at all: a massless link, e.g. between the joints of a chain. The model
+    refuses it where a free or effort-driven DOF would then move no mass."""
+    return np.zeros((6, 6))
 
 
 def point(m: float) -> np.ndarray:
@@ -130,8 +136,9 @@ def rotational(G: np.ndarray) -> np.ndarray:
     return G[:3, :3] + mass(G) * Rx @ Rx
 
 
-def check(G, name: str = "inertia", massless_ok: bool = False) -> list[str]:
-    """Every problem with G as a list of messages (empty when G is a valid rigid-body inertia)."""
+def check(G, name: str = "inertia", massless_ok: bool = True) -> list[str]:
+    """Every problem with G as a list of messages (empty when G is a valid rigid-body inertia;
+    all zeros, :func:`massless`, is valid unless ``massless_ok`` is False)."""
     G = np.asarray(G, dtype=float)
     if G.shape != (6, 6):
         return [f"{name}: inertia must be 6x6, got shape {G.shape}"]
@@ -143,10 +150,11 @@ def check(G, name: str = "inertia", massless_ok: bool = False) -> list[str]:
         return [f"{name}: inertia is not symmetric (largest |G - G.T| = {np.abs(G - G.T).max():.3g})"]
     m = G[3, 3]
     problems = []
-    if m < 0 or (m == 0 and not massless_ok):
-        return [f"{name}: mass must be positive, got {m:g}"]
-    if m == 0:
-        return [] if np.abs(G).max() == 0 else [f"{name}: massless inertia must be all zero"]
+    if np.abs(G).max() == 0 and massless_ok:
+        return []
+    if m <= 0:
+        return [f"{name}: mass must be positive, got {m:g} (a massless link is all zeros: "
+                f"inertia.massless())"]
     if np.abs(G[3:, 3:] - m * np.eye(3)).max() > tol:
         problems.append(f"{name}: lower-right block must be m*I (m = {m:g})")
     C = G[:3, 3:]

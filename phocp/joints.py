@@ -8,6 +8,20 @@ child sits at the ``pose`` it was given). Axes are normalised; a zero axis is re
 - ``Screw(axis, point, pitch)``: rotation with ``pitch`` metres along the axis per radian,
   ``S = (w, point x w + pitch w)``.
 - ``Fixed()``: no relative motion.
+- ``MultiDof(point, dofs)``: up to six DOFs at one point, of ``rx, ry, rz`` (rotations about
+  the parent's x, y, z through ``point``) and ``x, y, z`` (translations along them), with
+  shorthands ``Universal``, ``Spherical``, ``Cylindrical``, ``Planar``, ``Free6``.
+
+A joint of k DOFs has coordinates ``q = (q_1..q_k)`` and unit twists ``S_1..S_k`` given in the
+parent frame at q = 0; its pose is the product of exponentials
+``H_p_c(q) = exp(S_1 q_1) exp(S_2 q_2) ... exp(S_k q_k) H_p_c(0)``: the first DOF is the
+outermost (its axis fixed in the parent), each later one is carried by those before it (a
+gimbal in the listed order). The drive's components are the rates of these coordinates,
+and the child's twist is the exact time derivative of this pose,
+``T_c = Ad(H_p_c^-1) (T_p + sum_j Ad(P_{j-1}) S_j qdot_j)`` with
+``P_{j-1} = exp(S_1 q_1) ... exp(S_{j-1} q_{j-1})`` (not the thesis's constant 6 x k matrix,
+which is exact only while at most one rotation moves). Euler-type coordinates have a
+gimbal lock where two rotation axes line up (``Spherical``: at ry = +-90 deg).
 """
 from __future__ import annotations
 
@@ -15,7 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Joint", "Revolute", "Prismatic", "Screw", "Fixed"]
+__all__ = ["Joint", "Revolute", "Prismatic", "Screw", "Fixed", "MultiDof", "Universal",
+           "Spherical", "Cylindrical", "Planar", "Free6", "DOF_NAMES"]
+
+DOF_NAMES = ("rx", "ry", "rz", "x", "y", "z")
 
 
 def _unit(axis, name: str, problems: list[str]) -> np.ndarray:
@@ -45,6 +62,10 @@ class Joint:
 
     def twists(self, name: str) -> tuple[np.ndarray, list[str]]:
         raise NotImplementedError
+
+    def dof_names(self) -> tuple[str, ...]:
+        """Labels of the coordinates (empty for a one-DOF joint: it is named by its body)."""
+        return ()
 
 
 @dataclass(frozen=True)
@@ -88,3 +109,63 @@ class Fixed(Joint):
 
     def twists(self, name):
         return np.zeros((6, 0)), []
+
+
+def _elementary(d: str, r: np.ndarray) -> np.ndarray:
+    k = DOF_NAMES.index(d)
+    e = np.eye(3)[k % 3]
+    return np.concatenate([e, np.cross(r, e)]) if k < 3 else np.concatenate([np.zeros(3), e])
+
+
+@dataclass(frozen=True)
+class MultiDof(Joint):
+    """Several DOFs at one point, in the listed order (outermost first); see the module."""
+    point: tuple = (0.0, 0.0, 0.0)
+    dofs: tuple = ("rx",)
+
+    @property
+    def dof(self) -> int:
+        return len(self.dofs)
+
+    def dof_names(self):
+        return tuple(self.dofs)
+
+    def twists(self, name):
+        problems: list[str] = []
+        r = _point(self.point, name, problems)
+        dofs = tuple(self.dofs)
+        bad = [d for d in dofs if d not in DOF_NAMES]
+        if bad or not dofs:
+            problems.append(f"joint of {name!r}: dofs must be a non-empty selection of "
+                            f"{DOF_NAMES}, got {dofs!r}")
+            return np.zeros((6, 0)), problems
+        if len(set(dofs)) != len(dofs):
+            problems.append(f"joint of {name!r}: a DOF is listed twice in {dofs}")
+        return np.stack([_elementary(d, r) for d in dofs], axis=1), problems
+
+
+def Universal(point=(0.0, 0.0, 0.0), axes=("x", "z")) -> MultiDof:
+    """Two rotations through ``point``: about the parent's ``axes[0]``, then the carried ``axes[1]``."""
+    return MultiDof(point, tuple("r" + a for a in axes))
+
+
+def Spherical(point=(0.0, 0.0, 0.0), order=("z", "y", "x")) -> MultiDof:
+    """Three rotations through ``point`` in ``order`` (default yaw, pitch, roll; gimbal lock
+    when the middle angle reaches +-90 deg)."""
+    return MultiDof(point, tuple("r" + a for a in order))
+
+
+def Cylindrical(axis: str = "x", point=(0.0, 0.0, 0.0)) -> MultiDof:
+    """Translation along the parent's ``axis`` and rotation about it through ``point``."""
+    return MultiDof(point, (axis, "r" + axis))
+
+
+def Planar(normal: str = "z", point=(0.0, 0.0, 0.0)) -> MultiDof:
+    """Translations in the plane normal to ``normal``, then rotation about it through ``point``."""
+    inplane = tuple(a for a in "xyz" if a != normal)
+    return MultiDof(point, (*inplane, "r" + normal))
+
+
+def Free6(point=(0.0, 0.0, 0.0)) -> MultiDof:
+    """All six DOFs: translations x, y, z, then rotations z, y, x through ``point``."""
+    return MultiDof(point, ("x", "y", "z", "rz", "ry", "rx"))

@@ -222,7 +222,7 @@ class Model:
             elif isinstance(b.joint, Fixed):
                 problems.append(f"drive of {b.name!r}: a Fixed joint takes no drive")
             else:
-                problems += b.drive.problems(b.name)
+                problems += b.drive.problems(b.name, b.joint.dof)
         return problems
 
     def describe(self) -> dict:

@@ -41,7 +41,7 @@ class Profile:
     def derivative(self) -> "Profile":
         """The exact time derivative (an angle profile's derivative is a rate)."""
         t = ca.SX.sym("t")
-        d = ca.Function(f"d_{self.label}", [t], [ca.jacobian(self.fn(t), t)])
+        d = ca.Function("profile_rate", [t], [ca.jacobian(self.fn(t), t)])
         quantity = "rate" if self.quantity == "angle" else self.quantity
         return Profile(lambda s: d(s), quantity, f"d/dt {self.label}", self.fn)
 

@@ -57,24 +57,45 @@ def _positive(name: str, value) -> float:
 METHODS = ("auto", "idas", "cvodes")
 
 
-def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dict) -> ca.Function:
+def _input_signal(system: System, inputs) -> ca.Function:
+    """``Function(t) -> u`` from ``inputs={joint: fn(t) or [fn, ...]}``, in ``u_names`` order."""
+    t = ca.SX.sym("t")
+    inputs = dict(inputs or {})
+    needed = [j for j in system.joints if any(n == f"u:{j}" or n.startswith(f"u:{j}[")
+                                              for n in system.u_names)]
+    missing, unknown = [j for j in needed if j not in inputs], [j for j in inputs if j not in needed]
+    if missing or unknown:
+        raise ValueError(f"simulate: inputs must give a signal for each Input-driven joint "
+                         f"{needed}; missing {missing}, not Input-driven {unknown}")
+    parts = []
+    for j in needed:
+        fns = inputs[j] if isinstance(inputs[j], (list, tuple)) else [inputs[j]]
+        parts += [ca.SX(f(t)) for f in fns]
+    u = ca.vertcat(*parts) if parts else ca.SX(0, 1)
+    if u.numel() != len(system.u_names):
+        raise ValueError(f"simulate: inputs give {u.numel()} signals, the model takes "
+                         f"{len(system.u_names)} ({system.u_names})")
+    return ca.Function("u_of", [t], [u], ["t"], ["u"])
+
+
+def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dict,
+                        u_of: ca.Function) -> ca.Function:
     offset, tau = ca.SX.sym("t_offset"), ca.SX.sym("tau")
+    d = system.dae if method == "idas" else system.explicit()
+    exprs = [d["ode"], d["alg"]] if method == "idas" else [d["ode"]]
+    exprs = ca.substitute(exprs, [d["t"], d["u"]], [tau + offset, u_of(tau + offset)])
+    dae = {"t": tau, "x": d["x"], "p": offset, "ode": exprs[0]}
     if method == "idas":
-        d = system.dae
-        ode, alg = ca.substitute([d["ode"], d["alg"]], [d["t"]], [tau + offset])
-        dae = {"t": tau, "x": d["x"], "z": d["z"], "p": offset, "ode": ode, "alg": alg}
+        dae.update(z=d["z"], alg=exprs[1])
         opts = dict(opts, calc_ic=True)
     else:
-        d = system.explicit()
-        dae = {"t": tau, "x": d["x"], "p": offset,
-               "ode": ca.substitute(d["ode"], d["t"], tau + offset)}
         opts = dict(opts, linear_multistep_method="adams")
     return ca.integrator(method, method, dae, 0.0, grid, opts)
 
 
 def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-10,
              method: str = "auto", max_steps: int = 100000, segment: float = 100.0,
-             progress: bool | None = None, x0=None) -> Result:
+             progress: bool | None = None, x0=None, inputs=None) -> Result:
     """Integrate ``system`` (a :class:`System`, or a :class:`Model` to assemble) from t = 0 to
     ``t_final`` and sample the outputs every ``dt`` (the last sample falls on ``t_final``).
 
@@ -84,6 +105,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
     when the run takes over a second). ``x0``: a start state in the order of
     ``system.x_names`` (default ``system.x0``: joints at 0, the parent at its pose).
+    ``inputs``: ``{joint: fn(t)}`` (a list of functions for a multi-DOF joint), the signals
+    of :class:`phocp.Input` drives.
 
     Raises :class:`SimulationError` (the result so far in ``.result``) when the integrator
     fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
@@ -105,12 +128,13 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     grid = np.linspace(0.0, t_final, n + 1)
     per = min(n, max(1, int(round(segment / (t_final / n)))))
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps)}
-    F = _shifted_integrator(system, method, grid[:per + 1], opts)
+    u_of = _input_signal(system, inputs)
+    F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of)
     x = np.array(system.x0 if x0 is None else x0, dtype=float).reshape(-1)
     if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
         raise ValueError(f"simulate: x0 must be {system.x0.size} finite numbers in the order of "
                          f"system.x_names, got shape {x.shape}")
-    xs, zs = [x[:, None]], [system.consistent_z(0.0, x)[:, None]]
+    xs, zs = [x[:, None]], [system.consistent_z(0.0, x, u_of(0.0))[:, None]]
     meta = {"model": system.name, "phocp_version": __version__, "method": method,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
             "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
@@ -120,10 +144,11 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     try:
         while k < n:
             m = min(per, n - k)
-            Fk = F if m == per else _shifted_integrator(system, method, grid[k:k + m + 1] - grid[k], opts)
+            Fk = F if m == per else _shifted_integrator(system, method, grid[k:k + m + 1] - grid[k],
+                                                        opts, u_of)
             try:
                 if method == "idas":
-                    r = Fk(x0=x, z0=system.consistent_z(grid[k], x), p=grid[k])
+                    r = Fk(x0=x, z0=system.consistent_z(grid[k], x, u_of(grid[k])), p=grid[k])
                 else:
                     r = Fk(x0=x, p=grid[k])
             except RuntimeError as exc:
@@ -131,16 +156,17 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
                 break
             X = np.array(r["xf"])[:, 1:]
             xs.append(X)
+            tk = grid[k + 1:k + m + 1].reshape(1, -1)
             zs.append(np.array(r["zf"])[:, 1:] if method == "idas" else
-                      np.array(system.z_of().map(m)(grid[k + 1:k + m + 1].reshape(1, -1), X)))
+                      np.array(system.z_of().map(m)(tk, X, u_of.map(m)(tk))))
             x = xs[-1][:, -1]
             k += m
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
-        res = _collect(system, grid[:k + 1], xs, zs, meta, start, f"interrupted at t = {grid[k]:g}")
+        res = _collect(system, grid[:k + 1], xs, zs, u_of, meta, start, f"interrupted at t = {grid[k]:g}")
         raise SimulationInterrupted(res) from None
     status = "complete" if error is None else f"failed at t = {grid[k]:g}"
-    res = _collect(system, grid[:k + 1], xs, zs, meta, start, status)
+    res = _collect(system, grid[:k + 1], xs, zs, u_of, meta, start, status)
     if error is not None:
         reason = str(error).strip().splitlines()[-1] if str(error).strip() else repr(error)
         raise SimulationError(
@@ -163,11 +189,12 @@ def _progress(show: bool | None, start: float, frac: float, name: str) -> None:
     sys.stderr.flush()
 
 
-def _collect(system: System, t, xs, zs, meta, start, status) -> Result:
+def _collect(system: System, t, xs, zs, u_of, meta, start, status) -> Result:
     X, Z = np.hstack(xs), np.hstack(zs)
     N = X.shape[1]
-    Y = np.array(system.outputs.map(N)(t.reshape(1, -1), X, Z)) if N else np.zeros((0, 0))
-    data = {"x": X.T, "z": Z.T}
+    U = np.array(u_of.map(N)(t.reshape(1, -1)))
+    Y = np.array(system.outputs.map(N)(t.reshape(1, -1), X, Z, U))
+    data = {"x": X.T, "z": Z.T, "u": U.T}
     for key, (s, shape) in system.layout.items():
         r, c = shape
         block = Y[s:s + r * c, :]

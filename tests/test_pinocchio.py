@@ -174,7 +174,7 @@ def phocp_state(sys, quat, pos, twist, q=None, qd=None):
 
 def phocp_outputs(sys, t, x, z):
     """``{key: value}`` of the system's outputs at (t, x, z), matrices un-vectorised."""
-    y = np.array(sys.outputs(t, x, z)).reshape(-1)
+    y = np.array(sys.outputs(t, x, z, np.zeros(len(sys.u_names)))).reshape(-1)
     out = {}
     for key, (s, (r, c)) in sys.layout.items():
         out[key] = y[s:s + r * c].reshape(c, r).T if c > 1 else y[s:s + r]
