@@ -4,7 +4,7 @@ __version__ = "0.1.0"
 
 from . import inertia, lie, profiles
 from .assemble import System, assemble
-from .drives import Drive, Effort, Input, SpringDamper, Velocity
+from .drives import CrankRod, DCMotor, Drive, Effort, Input, SpringDamper, Velocity, VoltageSource
 from .joints import (Cylindrical, Fixed, Free6, Joint, MultiDof, Planar, Prismatic, Revolute, Screw,
                      Spherical, Universal)
 from .model import TESTBED_DOFS, Model, ModelError, pose
@@ -16,7 +16,7 @@ __all__ = [
     "Model", "ModelError", "pose", "TESTBED_DOFS",
     "Joint", "Revolute", "Prismatic", "Screw", "Fixed",
     "MultiDof", "Universal", "Spherical", "Cylindrical", "Planar", "Free6",
-    "Drive", "Velocity", "Effort", "SpringDamper", "Input",
+    "Drive", "Velocity", "Effort", "SpringDamper", "Input", "DCMotor", "VoltageSource", "CrankRod",
     "System", "assemble", "simulate", "SimulationError", "SimulationInterrupted",
     "Result", "load_result",
 ]

@@ -158,6 +158,15 @@ class System:
         """``Function(t, x, u) -> z`` of the explicit form."""
         return self.explicit()["z_of"]
 
+    def z_at(self, t, X, U) -> np.ndarray:
+        """``consistent_z`` at many samples at once: t (N,), X (nx, N), U (nu, N) -> (nz, N)."""
+        N, nz = len(t), len(self.z_names)
+        if nz == 0:
+            return np.zeros((0, N))
+        M, b = (np.array(v, dtype=float) for v in self.residual_jac.map(N)(np.reshape(t, (1, -1)), X, U))
+        M = M.reshape(nz, N, nz).transpose(1, 0, 2)
+        return np.linalg.solve(M, -b.T[:, :, None])[:, :, 0].T
+
     def consistent_z(self, t: float, x, u=None) -> np.ndarray:
         """The algebraic unknowns that satisfy ``alg = 0`` at (t, x, u): one linear solve."""
         u = np.zeros(len(self.u_names)) if u is None else u
@@ -181,6 +190,7 @@ class _Vars:
     def __init__(self):
         self.x, self.x_names, self.x0, self.rates = [], [], [], {}
         self.z, self.z_names, self.u, self.u_names = [], [], [], []
+        self.motors = {}
 
     @staticmethod
     def _labels(label, size):
@@ -294,6 +304,9 @@ def assemble(model: Model) -> System:
             continue
         transmitted = (A[i] @ J[i]).T @ W[i]  # tau_j = S_c,j^T W_c (4.5)
         drive = L.drive if L.drive is not None else Drive()
+        if drive.coupled:  # the motor's rotor balance takes the effort (below)
+            effort[i] = transmitted
+            continue
         if L.prescribed or drive.input == "acceleration":
             effort[i] = transmitted
             drive_power[i] = ca.dot(effort[i], qd[i])
@@ -310,8 +323,17 @@ def assemble(model: Model) -> System:
             potential_joint[i] = drive.potential(q[i])
             drive_power[i] = ca.dot(effort[i] + ca.gradient(potential_joint[i], q[i]), qd[i])
 
+    index = {L.name: i for i, L in enumerate(links)}
+    motor_outs, stored_total = {}, ca.SX(0)
+    for mv in v.motors.values():
+        residual, booked, motor_outs[mv["motor"].name] = _motor_equations(mv, t, effort, index, v)
+        alg.append(residual)
+        drive_power[mv["motor"].name] = booked
+        stored_total += motor_outs[mv["motor"].name]["stored"]
+
     # work done on the model by drives and external wrenches, integrated under error control
-    work_drive = {i: v.state(f"work:{links[i].name}", 1, 0.0, P) for i, P in drive_power.items()}
+    work_drive = {i: v.state(f"work:{i if isinstance(i, str) else links[i].name}", 1, 0.0, P)
+                  for i, P in drive_power.items()}
     work_ext = {b: v.state(f"work_ext:{b}", 1, 0.0, sum(Ps)) for b, Ps in ext_power.items()}
 
     x = ca.vertcat(*[s for _, s in v.x])
@@ -353,7 +375,11 @@ def assemble(model: Model) -> System:
     if not links[i_root].free_flyer:  # the stand's wrench on the parent, parent frame
         out("reaction", W[i_root])
     for i, s in work_drive.items():
-        out(f"work/{links[i].name}", s)
+        out(f"work/{i if isinstance(i, str) else links[i].name}", s)
+    for name, outs in motor_outs.items():
+        for key, expr in outs.items():
+            out(f"motor/{name}/{key}", expr)
+    out("stored", stored_total)
     for b, s in work_ext.items():
         out(f"work_ext/{b}", s)
     out("kinetic", kin_total)
@@ -368,11 +394,50 @@ def assemble(model: Model) -> System:
                   [links[i].name for i in q], v.u_names)
 
 
+def _motor_vars(motor, v: _Vars) -> dict:
+    """The rotor angle and speed (states), its acceleration (unknown) and the current (a
+    state, or algebraic when L = 0) of a motor, made once however many joints it drives."""
+    if id(motor) not in v.motors:
+        n = motor.name
+        mv = {"motor": motor, "joints": [],
+              "theta": v.state(f"theta:{n}", 1, 0.0), "omega": v.state(f"omega:{n}", 1, 0.0),
+              "omega_rate": v.unknown(f"omega_rate:{n}", 1),
+              "current": v.state(f"current:{n}", 1, 0.0) if motor.L > 0 else None}
+        v.rates[f"theta:{n}"], v.rates[f"omega:{n}"] = mv["omega"], mv["omega_rate"]
+        v.motors[id(motor)] = mv
+    return v.motors[id(motor)]
+
+
+def _motor_equations(mv: dict, t, effort: dict, index: dict, v: _Vars):
+    """A motor's residual (rotor balance), its electrical state equation, and the work it
+    books; returns (residual, booked power, outputs)."""
+    mo = mv["motor"]
+    w, V = mv["omega"], mo.source(t)
+    i = mv["current"] if mv["current"] is not None else (V - mo.Ke * w) / mo.R
+    if mv["current"] is not None:
+        v.rates[f"current:{mo.name}"] = (V - mo.R * i - mo.Ke * w) / mo.L
+    load = sum((effort[index[L.name]] * dq for L, dq in mv["joints"]), ca.SX(0))
+    residual = mo.J_rotor * mv["omega_rate"] + mo.b * w - mo.Kt * i + load
+    P_elec, P_loss, P_mech = V * i, mo.R * i * i + mo.b * w * w, load * w
+    stored = 0.5 * mo.J_rotor * w * w + 0.5 * mo.L * i * i
+    works = {k: v.state(f"{k}:{mo.name}", 1, 0.0, P) for k, P in
+             (("electrical_work", P_elec), ("losses", P_loss), ("mechanical_work", P_mech))}
+    outs = {"current": i, "speed": w, "voltage": V, "stored": stored, **works,
+            "continuity": works["electrical_work"] - works["losses"] - works["mechanical_work"] - stored}
+    return residual, P_elec - P_loss, outs
+
+
 def _joint_motion(L: Link, t, v: _Vars, stand_rate: float):
     """q, qdot, qddot of a moving joint as expressions, making the states, unknowns and
     inputs its drive needs: prescribed (closed form where the profile has one), input
     acceleration, or dynamic (acceleration an algebraic unknown)."""
     k = L.S.shape[1]
+    if L.drive is not None and L.drive.coupled:
+        mv = _motor_vars(L.drive.motor, v)
+        q = L.drive.transmission(mv["theta"])
+        dq = ca.jacobian(q, mv["theta"])
+        mv["joints"].append((L, dq))
+        return q, dq * mv["omega"], ca.jacobian(dq, mv["theta"]) * mv["omega"] ** 2 + dq * mv["omega_rate"]
     if L.prescribed:
         exact = L.drive.angle(t)
         qd = L.drive.rate(t)

@@ -27,13 +27,15 @@ import numpy as np
 
 from .profiles import Profile
 
-__all__ = ["Drive", "Velocity", "Effort", "SpringDamper", "Input"]
+__all__ = ["Drive", "Velocity", "Effort", "SpringDamper", "Input", "VoltageSource", "DCMotor",
+           "CrankRod"]
 
 
 class Drive:
     """Base class of the actuator-port protocol described in the module docstring."""
     prescribed = False
     input = None
+    coupled = False  # a motor or transmission: its own states, maybe several joints
 
     def effort(self, t, q, qd):
         return 0 * q
@@ -186,3 +188,100 @@ class Input(Drive):
         if self.kind not in ("acceleration", "effort"):
             return [f"drive of {name!r}: Input kind must be 'acceleration' or 'effort', got {self.kind!r}"]
         return []
+
+
+# -- motors and transmissions: drives with states of their own -----------------------------
+
+@dataclass(frozen=True)
+class VoltageSource:
+    """A regulated voltage ``V(t)`` (volts): a :class:`Profile` or any fn of t."""
+    profile: Callable
+
+    def __call__(self, t):
+        return self.profile(t)
+
+
+@dataclass(frozen=True, eq=False)
+class DCMotor(Drive):
+    """A DC motor fed by a :class:`VoltageSource` (thesis 5.9), as a drive with states.
+
+    Electrical: ``L di/dt = V - R i - Ke w``; mechanical, on the rotor angle theta with
+    ``w = dtheta/dt``: ``J_rotor dw/dt = Kt i - b w - sum_j tau_j dq_j/dtheta``, where tau_j is
+    the effort each joint it drives takes. Used directly as a joint's drive it turns the joint
+    through a gear, ``q = theta / gear``; wrapped in :class:`CrankRod` it flaps one or two
+    joints. ``L = 0`` makes the current algebraic, ``i = (V - Ke w) / R``. Its stored energy
+    (``J w^2 / 2 + L i^2 / 2``) is part of the model's, and the work booked for it is what
+    the source delivers less the resistive and friction losses, so the energy balance of the
+    whole model still closes; ``Result["motor/<name>/..."]`` holds current, speed, and the
+    electrical work, losses and stored energy (power continuity).
+    """
+    R: float
+    L: float
+    Kt: float
+    Ke: float
+    J_rotor: float
+    b: float = 0.0
+    gear: float = 1.0
+    source: VoltageSource | None = None
+    name: str = "motor"
+    coupled = True
+
+    @property
+    def motor(self) -> "DCMotor":
+        return self
+
+    def transmission(self, theta):
+        """The joint angle as a function of the rotor angle."""
+        return theta / self.gear
+
+    def problems(self, name, dof):
+        out = super().problems(name, 1) if dof == 1 else [
+            f"drive of {name!r}: a motor drives a one-DOF joint, its joint has {dof}"]
+        vals = (self.R, self.L, self.Kt, self.Ke, self.J_rotor, self.b)
+        if not all(np.isfinite(v) for v in vals) or self.R <= 0 or min(self.L, self.J_rotor, self.b) < 0:
+            out.append(f"motor {self.name!r} (drive of {name!r}): needs R > 0 and L, J_rotor, b >= 0")
+        if not self.gear or not np.isfinite(self.gear):
+            out.append(f"motor {self.name!r}: gear must be a finite non-zero ratio, got {self.gear}")
+        if self.source is None or not callable(self.source):
+            out.append(f"motor {self.name!r}: needs a source=VoltageSource(profile)")
+        else:
+            out += _check_time_function(self.source, f"voltage of motor {self.name!r}")
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class CrankRod(Drive):
+    """A crank on the motor's output shaft (angle ``phi = theta / gear``) pushing, through a
+    rod, a lever on the joint (thesis 5.9, fig 5.32c). In the plane of the joint's rotation,
+    with the hinge at the origin: the crank turns about ``offset`` with radius ``crank``, the
+    rod of length ``rod`` joins the crank pin to the lever's end at ``lever`` from the hinge;
+    the joint angle follows from closing the loop (q = 0 at phi = 0):
+    ``q(phi) = beta(phi) + branch * acos((lever^2 + d^2 - rod^2) / (2 lever d)) - q0``, d and
+    beta the crank pin's distance and direction from the hinge. One CrankRod may drive
+    several joints (the same angle each: mirror their axes for a left and right wing)."""
+    motor: DCMotor
+    crank: float
+    rod: float
+    lever: float
+    offset: tuple = (0.0, -0.05)
+    branch: float = 1.0
+    coupled = True
+
+    def _absolute(self, phi):
+        cu, cw = self.offset
+        pu, pw = cu + self.crank * ca.cos(phi), cw + self.crank * ca.sin(phi)
+        d = ca.sqrt(pu * pu + pw * pw)
+        cosg = (self.lever ** 2 + d * d - self.rod ** 2) / (2 * self.lever * d)
+        return ca.atan2(pw, pu) + self.branch * ca.acos(cosg), cosg
+
+    def transmission(self, theta):
+        return self._absolute(theta / self.motor.gear)[0] - self._absolute(0.0)[0]
+
+    def problems(self, name, dof):
+        out = self.motor.problems(name, dof)
+        phi = np.linspace(0, 2 * np.pi, 721)
+        cosg = np.array([float(self._absolute(p)[1]) for p in phi])
+        if np.any(np.abs(cosg) >= 1 - 1e-9):
+            out.append(f"crank-rod of {name!r}: the loop does not close over a whole crank turn "
+                       f"(check crank, rod, lever and offset)")
+        return out

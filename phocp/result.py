@@ -115,9 +115,10 @@ class Result:
         return self["potential" if body is None else f"potential/{body}"]
 
     def energy(self) -> dict:
-        """Kinetic + potential energy: ``{body: E_body(t), ..., "total": E(t)}``."""
+        """Kinetic + potential energy: ``{body: E_body(t), ..., "total": E(t)}``; the total
+        also holds what motors store (rotor and inductance)."""
         out = {b: self.kinetic(b) + self.potential(b) for b in self.bodies}
-        out["total"] = self.kinetic() + self.potential()
+        out["total"] = self.kinetic() + self.potential() + self.data.get("stored", 0.0)
         return out
 
     def work(self) -> np.ndarray:

@@ -129,18 +129,22 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     per = min(n, max(1, int(round(segment / (t_final / n)))))
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps)}
     u_of = _input_signal(system, inputs)
-    F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of)
     x = np.array(system.x0 if x0 is None else x0, dtype=float).reshape(-1)
     if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
         raise ValueError(f"simulate: x0 must be {system.x0.size} finite numbers in the order of "
                          f"system.x_names, got shape {x.shape}")
-    xs, zs = [x[:, None]], [system.consistent_z(0.0, x, u_of(0.0))[:, None]]
+    system.consistent_z(0.0, x, u_of(0.0))  # refuses a singular model before integrating
+    xs = [x[:, None]]
     meta = {"model": system.name, "phocp_version": __version__, "method": method,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
             "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
             "model_description": system.model.describe()}
     start = time.perf_counter()
     k, error = 0, None
+    if x.size == 0:  # nothing moves: the outputs are the same at every time
+        xs, k = [np.zeros((0, n + 1))], n
+    else:
+        F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of)
     try:
         while k < n:
             m = min(per, n - k)
@@ -154,19 +158,15 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             except RuntimeError as exc:
                 error = exc
                 break
-            X = np.array(r["xf"])[:, 1:]
-            xs.append(X)
-            tk = grid[k + 1:k + m + 1].reshape(1, -1)
-            zs.append(np.array(r["zf"])[:, 1:] if method == "idas" else
-                      np.array(system.z_of().map(m)(tk, X, u_of.map(m)(tk))))
+            xs.append(np.array(r["xf"])[:, 1:])
             x = xs[-1][:, -1]
             k += m
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
-        res = _collect(system, grid[:k + 1], xs, zs, u_of, meta, start, f"interrupted at t = {grid[k]:g}")
+        res = _collect(system, grid[:k + 1], xs, u_of, meta, start, f"interrupted at t = {grid[k]:g}")
         raise SimulationInterrupted(res) from None
     status = "complete" if error is None else f"failed at t = {grid[k]:g}"
-    res = _collect(system, grid[:k + 1], xs, zs, u_of, meta, start, status)
+    res = _collect(system, grid[:k + 1], xs, u_of, meta, start, status)
     if error is not None:
         reason = str(error).strip().splitlines()[-1] if str(error).strip() else repr(error)
         raise SimulationError(
@@ -189,10 +189,13 @@ def _progress(show: bool | None, start: float, frac: float, name: str) -> None:
     sys.stderr.flush()
 
 
-def _collect(system: System, t, xs, zs, u_of, meta, start, status) -> Result:
-    X, Z = np.hstack(xs), np.hstack(zs)
+def _collect(system: System, t, xs, u_of, meta, start, status) -> Result:
+    """Outputs at the samples; the algebraic unknowns are solved afresh from each sampled
+    state (to round-off, not to the integrator's tolerance)."""
+    X = np.hstack(xs)[:, :len(t)]
     N = X.shape[1]
     U = np.array(u_of.map(N)(t.reshape(1, -1)))
+    Z = system.z_at(t, X, U)
     Y = np.array(system.outputs.map(N)(t.reshape(1, -1), X, Z, U))
     data = {"x": X.T, "z": Z.T, "u": U.T}
     for key, (s, shape) in system.layout.items():

@@ -74,3 +74,47 @@ def test_failed_run_keeps_what_it_had():
     assert 0.45 <= e.value.t_reached <= 0.55
     assert e.value.result.t[-1] == pytest.approx(e.value.t_reached)
     assert "failed" in str(e.value) and "hinge" in str(e.value)
+
+
+def test_dc_motor_reaches_its_no_load_speed():
+    """A motor on a flywheel at constant voltage: the speed settles at
+    w = V Kt / (Kt Ke + R b) (rotor speed), and the joint turns at w / gear."""
+    R, Kt, Ke, b, gear, V = 2.0, 0.05, 0.05, 1e-4, 10.0, 3.0
+    motor = ph.DCMotor(R=R, L=0.0, Kt=Kt, Ke=Ke, J_rotor=1e-5, b=b, gear=gear,
+                       source=ph.VoltageSource(profiles.constant(V, "effort")))
+    m = ph.Model("flywheel", gravity=0.0)
+    m.parent("base", inertia=inertia.sphere(1.0, 0.1))
+    m.testbed(free=())
+    m.child("wheel", parent="base", joint=ph.Revolute(axis=(0, 0, 1)), inertia=inertia.cylinder(0.1, 0.05, 0.01, "z"),
+            drive=motor)
+    res = ph.simulate(m, 30.0, 0.1, rtol=1e-10, atol=1e-12)
+    w_inf = V * Kt / (Kt * Ke + R * b)
+    assert res["motor/motor/speed"][-1] == pytest.approx(w_inf, rel=1e-6)
+    assert res.qdot("wheel")[-1] == pytest.approx(w_inf / gear, rel=1e-6)
+
+
+def test_crank_rod_power_continuity():
+    """One motor flaps both wings through a crank-rod: electrical energy in = mechanical
+    energy out + resistive and friction losses + what the motor stores, to the integrator
+    tolerance, and the whole model's energy balance closes."""
+    motor = ph.DCMotor(R=1.0, L=1e-3, Kt=0.02, Ke=0.02, J_rotor=1e-6, b=1e-6, gear=20.0,
+                       source=ph.VoltageSource(profiles.smooth_step(0, 0.5, 0, 6.0, "effort")))
+    crank = ph.CrankRod(motor, crank=0.01, rod=0.05, lever=0.02, offset=(0.0, -0.05))
+    m = ph.Model("crank", gravity=0.0)
+    m.parent("body", inertia=inertia.cylinder(0.73, 0.15, 0.7, "x"))
+    for side, s in (("L", 1), ("R", -1)):
+        m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=(-s, 0, 0), point=(0, s * 0.15, 0)),
+                inertia=inertia.plate(0.018, 1.0, 0.2, "y"), pose=ph.pose((0, s * 0.65, 0)), drive=crank)
+    res = ph.simulate(m, 3.0, 0.01, rtol=1e-10, atol=1e-13)
+    E_in = res["motor/motor/electrical_work"]
+    assert np.max(np.abs(res["motor/motor/continuity"])) < 1e-8 * E_in[-1]
+    assert np.max(np.abs(res.energy_balance())) < 1e-8 * np.max(res.energy()["total"])
+    assert np.ptp(res.q("wing_L")) > 0.5 and np.array_equal(res.q("wing_L"), res.q("wing_R"))
+    assert res["motor/motor/losses"][-1] > 0
+
+
+def test_crank_that_cannot_close_is_refused():
+    motor = ph.DCMotor(R=1.0, L=0.0, Kt=0.02, Ke=0.02, J_rotor=1e-6, source=ph.VoltageSource(profiles.constant(1.0)))
+    bad = ph.CrankRod(motor, crank=0.04, rod=0.01, lever=0.01, offset=(0.0, -0.05))
+    with pytest.raises(ph.ModelError, match="does not close"):
+        ph.assemble(hinge(bad))
