@@ -30,7 +30,7 @@ import numpy as np
 
 from . import inertia as _inertia
 from . import lie
-from .drives import Drive
+from .drives import Drive, SpringDamper
 from .model import Model, ModelError
 
 __all__ = ["assemble", "System", "Link"]
@@ -66,11 +66,12 @@ def _links(model: Model) -> list[Link]:
     if len(model.free) == 6:
         links.append(Link(root.name, -1, np.zeros((6, 0)), H_root, G_root, free_flyer=True))
     else:
-        chain = [d for d in _STAND_ORDER if d in model.free]
+        chain = [d for d in _STAND_ORDER if d in model.free or d in model.compliant]
         for k, d in enumerate(chain):
             H0 = lie.homogeneous(np.eye(3), H_root[:3, 3]) if k == 0 else np.eye(4)
+            drive = SpringDamper(*model.compliant[d]) if d in model.compliant else None
             links.append(Link(f"testbed.{d}", k - 1, np.array(_STAND[d], float).reshape(6, 1),
-                              H0, np.zeros((6, 6)), stand=True))
+                              H0, np.zeros((6, 6)), drive, stand=True))
         H0 = lie.homogeneous(H_root[:3, :3], np.zeros(3)) if chain else H_root
         links.append(Link(root.name, len(chain) - 1, np.zeros((6, 0)), H0, G_root))
     index = {root.name: len(links) - 1}
@@ -278,6 +279,7 @@ def assemble(model: Model) -> System:
 
     # backward pass: the wrench each joint supplies to its child (4.3), children first
     W = [None] * n
+    total_mass = sum(_inertia.mass(L.G) for L in links)
     ext_power = {}
     for i in reversed(range(n)):
         L = links[i]
@@ -285,6 +287,11 @@ def assemble(model: Model) -> System:
         Wi = G @ Td[i] - lie.ad(T[i]).T @ (G @ T[i])
         if g and not L.stand and L.name not in model.compensated:
             Wi -= G @ lie.Ad(lie.H_inv(H0w[i])) @ A_grv  # (4.2), (4.4); compensated: weightless
+        if g and model.lumped_compensation and L.name == root.name:
+            f = H0w[i][0:3, 0:3].T @ ca.DM([0, 0, total_mass * g])  # world-vertical, body frame
+            W_lift = ca.vertcat(ca.cross(ca.DM(_inertia.com(L.G)), f), f)
+            Wi -= W_lift
+            ext_power.setdefault(L.name, []).append(ca.dot(W_lift, T[i]))
         for w in (w for w in model.wrenches if w.body == L.name):
             We = _as_wrench(w.fn(t, H0w[i], T[i]), f"wrench on {L.name!r}")
             if w.frame == "world":
@@ -383,7 +390,8 @@ def assemble(model: Model) -> System:
     for b, s in work_ext.items():
         out(f"work_ext/{b}", s)
     out("kinetic", kin_total)
-    out("potential", pot_total)
+    out("potential", pot_total + sum((potential_joint[i] for i in potential_joint if links[i].stand),
+                                     ca.SX(0)))
     out("work", sum(work_drive.values(), ca.SX(0)) + sum(work_ext.values(), ca.SX(0)))
     outputs = ca.Function("outputs", [t, x, z, u], [ca.vertcat(*ys)], ["t", "x", "z", "u"], ["y"])
     M = ca.jacobian(alg, z)

@@ -85,7 +85,8 @@ class Model:
         self.bodies: list[Body] = []
         self.wrenches: list[Wrench] = []
         self.free: tuple[str, ...] = TESTBED_DOFS
-        self.compensated: tuple[str, ...] = ()
+        self.compliant: dict = {}
+        self._compensate = ()
         self._problems: list[str] = []
 
     # -- description -------------------------------------------------------------------
@@ -106,23 +107,33 @@ class Model:
                        drive, None, shape or {}))
         return self
 
-    def testbed(self, free=TESTBED_DOFS) -> "Model":
-        """Which of the parent's DOFs the test bed leaves free, of ``rx, ry, rz, x, y, z``.
+    def testbed(self, free=TESTBED_DOFS, compliant=None) -> "Model":
+        """Which of the parent's DOFs the test bed leaves free, of ``rx, ry, rz, x, y, z``;
+        ``compliant={dof: (k, c)}`` holds others by a spring k and damper c instead of rigidly
+        (the thesis's R-C world attachment, A.4.4), about the parent's start.
 
         All six free: the parent flies free. Otherwise the parent sits on a stand: a
         carriage that translates along the world's x, y, z from the parent's start (only the
-        free ones), carrying a gimbal centred on the parent's origin whose outer axis is world
-        z, then y, then x (only the free ones, so e.g. ``("rx", "rz")`` is a yaw turntable
-        carrying a roll axis). The stand is an ideal constraint: it does no work, and its
-        reaction on the parent is reported (``Result.reaction``).
+        free and compliant ones), carrying a gimbal centred on the parent's origin whose outer
+        axis is world z, then y, then x (likewise, so e.g. ``("rx", "rz")`` is a yaw turntable
+        carrying a roll axis). The rigid part of the stand is an ideal constraint: it does no
+        work, and its reaction on the parent is reported (``Result.reaction``); the compliant
+        part stores and dissipates energy like any spring-damper joint.
         """
-        free = tuple(free)
-        bad = [d for d in free if d not in TESTBED_DOFS]
-        if bad:
-            self._problems.append(f"testbed: unknown DOF(s) {bad}; the DOFs are {TESTBED_DOFS}")
+        free, compliant = tuple(free), dict(compliant or {})
+        for d in list(free) + list(compliant):
+            if d not in TESTBED_DOFS:
+                self._problems.append(f"testbed: unknown DOF {d!r}; the DOFs are {TESTBED_DOFS}")
         if len(set(free)) != len(free):
             self._problems.append(f"testbed: DOF listed twice in {free}")
+        for d, kc in compliant.items():
+            if d in free:
+                self._problems.append(f"testbed: {d!r} is both free and compliant")
+            if np.shape(kc) != (2,) or not (np.isfinite(kc).all() and kc[0] > 0 and kc[1] >= 0):
+                self._problems.append(f"testbed: compliant {d!r} needs (k > 0, c >= 0), got {kc!r}")
         self.free = tuple(d for d in TESTBED_DOFS if d in free)
+        self.compliant = {d: tuple(map(float, compliant[d])) for d in TESTBED_DOFS if d in compliant
+                          if np.shape(compliant[d]) == (2,)}
         return self
 
     def wrench(self, body: str, fn: Callable, frame: str = "body") -> "Model":
@@ -134,12 +145,32 @@ class Model:
         self.wrenches.append(Wrench(body, fn, frame))
         return self
 
-    def compensate_gravity(self, bodies=None) -> "Model":
-        """Apply the exact opposite of gravity's wrench on every body (or those named), thesis
-        appendix A.2.3. The two cancel exactly, so a compensated body is weightless: neither
-        gravity's potential nor the compensation's work enters its energy balance."""
-        self.compensated = tuple(b.name for b in self.bodies) if bodies is None else tuple(bodies)
+    def compensate_gravity(self, bodies=None, lumped: bool = False) -> "Model":
+        """Counteract gravity (thesis appendix A.2.3).
+
+        Default: the exact opposite of gravity's wrench on every body (or those named, a
+        list). The two cancel exactly, so a compensated body is weightless: neither gravity's
+        potential nor the compensation's work enters its energy balance.
+        ``lumped=True`` (thesis 5.11, first experiment): one vertical force equal to the whole
+        model's weight on the parent's centre of mass, upward in the world whatever the
+        parent's orientation; gravity still acts on every body, so the wings' weight still
+        pitches and rolls the parent, and the force's work is booked.
+        """
+        if lumped and bodies is not None:
+            self._problems.append("compensate_gravity: lumped compensation acts on the parent; "
+                                  "give no bodies with it")
+        self._compensate = "lumped" if lumped else ("all" if bodies is None else tuple(bodies))
         return self
+
+    @property
+    def compensated(self) -> tuple[str, ...]:
+        """The bodies made weightless by :meth:`compensate_gravity` (none when lumped)."""
+        c = self._compensate
+        return tuple(b.name for b in self.bodies) if c == "all" else (() if c == "lumped" else c)
+
+    @property
+    def lumped_compensation(self) -> bool:
+        return self._compensate == "lumped"
 
     # -- queries -----------------------------------------------------------------------
     def _add(self, body: Body):
@@ -234,7 +265,8 @@ class Model:
                       for k, v in getattr(obj, "__dict__", {}).items()}
             return {"type": type(obj).__name__, **fields}
         return {"name": self.name, "gravity": self.gravity, "free": list(self.free),
-                "compensated": list(self.compensated),
+                "compliant": self.compliant, "compensated": list(self.compensated),
+                "lumped_compensation": self.lumped_compensation,
                 "wrenches": [{"body": w.body, "frame": w.frame} for w in self.wrenches],
                 "bodies": [{"name": b.name, "parent": b.parent,
                             "inertia": np.asarray(b.inertia, float).tolist(),

@@ -119,3 +119,36 @@ def test_stand_does_no_work_and_reacts_only_where_it_holds(free):
         assert np.max(np.abs(tau_world[:, 0])) < 1e-9 * np.max(np.abs(W))
     if "rz" in free:  # the outer gimbal axis is world z
         assert np.max(np.abs(tau_world[:, 2])) < 1e-9 * np.max(np.abs(W))
+
+
+def test_compliant_stand_is_a_spring():
+    """The parent on a vertical spring (thesis's R-C world attachment) under gravity:
+    z(t) = -M g / k (1 - cos(sqrt(k / M) t)) for the rigid model; with damping the energy
+    balance still closes."""
+    m = ph.Model("sprung", gravity=9.81)
+    m.parent("body", inertia=inertia.box(0.8, (0.3, 0.2, 0.1)))
+    m.child("tail", parent="body", joint=ph.Fixed(), inertia=inertia.plate(0.2, 0.2, 0.1, "x"), pose=ph.pose((-0.3, 0, 0)))
+    k, M = 50.0, 1.0
+    m.testbed(free=(), compliant={"z": (k, 0.0)})
+    res = ph.simulate(m, 2.0, 0.01, rtol=1e-11, atol=1e-14)
+    z = res.position("body")[:, 2]
+    assert np.allclose(z, -M * 9.81 / k * (1 - np.cos(np.sqrt(k / M) * res.t)), atol=1e-9)
+    m.testbed(free=("rz",), compliant={"z": (k, 0.5), "rx": (3.0, 0.01)})
+    res = ph.simulate(m, 2.0, 0.01, rtol=1e-11, atol=1e-14)
+    scale = np.max(res.kinetic()) + np.ptp(res.potential())
+    assert np.max(np.abs(res.energy_balance())) < 1e-8 * scale and res.work()[-1] < 0
+
+
+def test_lumped_gravity_compensation_holds_the_weight_not_the_torque():
+    """One upward force of the whole weight at the parent's centre of mass: the total vertical
+    momentum stays constant, yet the wings' weight (off the centre) pitches the free body."""
+    m = lopsided(gravity=9.81)
+    m.compensate_gravity(lumped=True)
+    res = ph.simulate(m, 1.0, 0.01, rtol=RTOL, atol=ATOL)
+    P = res.total_momentum()
+    assert np.max(np.abs(P[:, 5] - P[0, 5])) < 1e-9 * np.max(np.abs(res.momentum("body", "world")))
+    scale = np.max(res.kinetic()) + np.ptp(res.potential())
+    assert np.max(np.abs(res.energy_balance())) < 1e-8 * scale
+    held = lopsided(gravity=0.0)
+    free = ph.simulate(held, 1.0, 0.01, rtol=RTOL, atol=ATOL)
+    assert np.max(np.abs(res.rpy("body") - free.rpy("body"))) > 1e-3  # the weight's torque acts
