@@ -415,3 +415,57 @@ def test_simulated_parent_pose_matches_pinocchio(seed, method):
     err_H = assert_close(H_ph, H, 1e-6, "parent pose after 2 s")
     err_T = assert_close(res.twist("b0")[-1], T, 1e-6, "parent twist after 2 s")
     print(f"seed {seed}: pose error {err_H:.2e}, twist error {err_T:.2e}, pose moved {drift:.3g}")
+
+
+# ---------------------------------------------------------------------------------------
+# multi-DOF joints against Pinocchio's composite joints
+# ---------------------------------------------------------------------------------------
+_PIN_AXES = {"rx": "JointModelRX", "ry": "JointModelRY", "rz": "JointModelRZ",
+             "x": "JointModelPX", "y": "JointModelPY", "z": "JointModelPZ"}
+
+
+@pytest.mark.parametrize("dofs", [("rz", "ry", "rx"), ("rx", "rz"), ("x", "rz", "ry"), ("y", "z", "rx", "ry")])
+def test_multidof_joint_matches_pinocchio_composite(dofs):
+    """A free body carrying a child on a phocp MultiDof joint (free DOFs) and the same tree in
+    Pinocchio with a composite joint (one elementary joint per DOF, in order): the parent's
+    and the joint's accelerations agree (ABA) to 1e-9."""
+    rng = np.random.default_rng(len(dofs))
+    root, child = _random_body(rng, "base", -1), _random_body(rng, "wing", 0)
+    root.H0 = lie.homogeneous(_rotation(rng), rng.uniform(-1, 1, 3))
+    p = rng.uniform(-0.3, 0.3, 3)
+    child.H0 = lie.homogeneous(_rotation(rng), rng.uniform(-0.5, 0.5, 3))
+    m = ph.Model("md", gravity=0.0)
+    m.parent("base", inertia=root.G, pose=root.H0)
+    m.child("wing", parent="base", joint=ph.MultiDof(tuple(p), dofs), inertia=child.G, pose=child.H0)
+    sys = ph.assemble(m)
+
+    model = pin.Model()
+    model.gravity.linear = np.zeros(3)
+    jb = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "base")
+    model.appendBodyToJoint(jb, pin.Inertia(root.mass, root.com, root.J_c), pin.SE3.Identity())
+    comp = pin.JointModelComposite()
+    for d in dofs:
+        comp.addJoint(getattr(pin, _PIN_AXES[d])())
+    jw = model.addJoint(jb, comp, pin.SE3(np.eye(3), p), "wing")
+    E = lie.homogeneous(np.eye(3), -p) @ child.H0
+    model.appendBodyToJoint(jw, pin.Inertia(child.mass, child.com, child.J_c), pin.SE3(E[:3, :3], E[:3, 3]))
+    data = model.createData()
+
+    quat = lie.R_to_quat(root.H0[:3, :3])
+    twist = rng.normal(size=6)
+    qj, qdj = rng.uniform(-0.8, 0.8, len(dofs)), rng.normal(size=len(dofs))
+    x = np.zeros(len(sys.x_names))
+    for i, n in enumerate(sys.x_names):
+        label, _, rest = n.partition(":")
+        k = int(rest.partition("[")[2][:-1]) if "[" in rest else 0
+        x[i] = {"quat": quat, "pos": root.H0[:3, 3], "twist": twist, "q": qj, "qdot": qdj}.get(label, [0.0] * 6)[k]
+    z = sys.consistent_z(0.0, x)
+    qp = np.concatenate([root.H0[:3, 3], quat[1:], quat[:1], qj])
+    vp = np.concatenate([twist[3:], twist[:3], qdj])
+    a = pin.aba(model, data, qp, vp, np.zeros(model.nv))
+    expected = np.concatenate([a[3:6], a[0:3], a[6:]])
+    assert np.allclose(z, expected, atol=1e-9 * max(1.0, np.abs(expected).max()))
+    pin.forwardKinematics(model, data, qp)
+    H_pin = data.oMi[jw].homogeneous @ E
+    out = phocp_outputs(sys, 0.0, x, z)
+    assert np.allclose(out["pose/wing"], H_pin, atol=1e-12)
