@@ -1,4 +1,5 @@
-"""The ``phocp`` command: ``phocp list``, ``phocp run NAME [options]``, ``phocp run --all``."""
+"""The ``phocp`` command: ``phocp list``, ``phocp run NAME [options]``, ``phocp run --all``,
+``phocp animate RESULT_DIR``."""
 from __future__ import annotations
 
 import argparse
@@ -30,7 +31,12 @@ def main(argv=None) -> int:
     run = sub.add_parser("run", help="run a problem (its own options follow its name)")
     run.add_argument("name", nargs="?", help="problem name (see phocp list)")
     run.add_argument("--all", action="store_true", help="run every problem (regenerates results/)")
+    anim = sub.add_parser("animate", help="re-render RESULT_DIR/animation.gif from its saved result")
+    anim.add_argument("result_dir")
+    anim.add_argument("--frames", type=int, default=60)
     args, rest = parser.parse_known_args(argv)
+    if args.command == "animate":
+        return _animate(args.result_dir, args.frames)
     known = problems()
     if args.command == "list":
         width = max(map(len, known), default=0)
@@ -49,6 +55,22 @@ def main(argv=None) -> int:
         if args.all:
             print(f"== {name}", flush=True)
         importlib.import_module(f"phocp.problems.{name}").main(rest)
+    return 0
+
+
+def _animate(result_dir: str, frames: int) -> int:
+    from pathlib import Path
+
+    from . import viz
+    from .result import load_result
+    try:
+        res = load_result(result_dir)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"phocp animate: {exc}", file=sys.stderr)
+        return 2
+    viz.use_backend(False)
+    out = viz.animate(res, Path(result_dir) / "animation.gif", frames=frames)
+    print(f"wrote {out}")
     return 0
 
 

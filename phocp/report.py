@@ -16,7 +16,7 @@ from pathlib import Path
 from . import __version__
 from .result import _atomic, _jsonable
 
-__all__ = ["parse_args", "write_summary", "Timer"]
+__all__ = ["parse_args", "write_summary", "save_motion", "Timer"]
 
 
 def parse_args(name: str, argv=None, doc: str | None = None) -> argparse.Namespace:
@@ -51,6 +51,18 @@ def write_summary(args: argparse.Namespace, metrics: dict, parameters: dict | No
     path = args.out / "summary.json"
     _atomic(path, lambda f: f.write(json.dumps(summary, indent=1, default=_jsonable).encode()))
     return path
+
+
+def save_motion(args: argparse.Namespace, result, samples: int = 400) -> Path:
+    """Save the motion (poses and joint coordinates, about ``samples`` of them) as
+    ``result.npz``/``.json`` and render ``animation.gif`` from it (fewer frames with --quick);
+    ``phocp animate DIR`` re-renders it later from the saved file."""
+    from . import viz
+    every = max(1, len(result.t) // samples)
+    light = result.subset(("pose", "q", "qdot", "effort"), every)
+    light.save(args.out / "result")
+    viz.animate(light, args.out / "animation.gif", frames=10 if args.quick else 60)
+    return args.out / "animation.gif"
 
 
 class Timer:

@@ -150,6 +150,14 @@ class Result:
                f"t_final={self.t[-1] if len(self.t) else 0:g}, {self.meta.get('status', '?')}>"
 
     # -- persistence -------------------------------------------------------------------
+    def subset(self, kinds=None, every: int = 1) -> "Result":
+        """A lighter copy: only quantities of the given kinds (e.g. ``("pose", "q")``), every
+        ``every``-th sample (the last one always kept)."""
+        idx = np.unique(np.r_[np.arange(0, len(self.t), max(1, int(every))), len(self.t) - 1])
+        keep = {k: v[idx] for k, v in self.data.items()
+                if kinds is None or k.split("/")[0] in kinds}
+        return Result(self.t[idx], keep, dict(self.meta, subset={"kinds": kinds, "every": every}))
+
     def save(self, path) -> Path:
         """Write ``path.npz`` (arrays) and ``path.json`` (metadata); each file is written to a
         temporary name and renamed, so a half-written result never replaces a good one."""

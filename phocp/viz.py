@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["use_backend", "show", "time_plots", "overlay", "save"]
+__all__ = ["use_backend", "show", "time_plots", "overlay", "save", "animate"]
 
 
 _SHOW = {"on": False}
@@ -60,4 +60,93 @@ def save(fig, path: Path) -> Path:
     fig.savefig(path, dpi=110)
     if not _SHOW["on"]:
         plt.close(fig)
+    return path
+
+
+# -- 3D animation ---------------------------------------------------------------------------
+
+def _boxes(meta: dict) -> dict:
+    """Per body: (centre, axes, half extents) in the body frame of the box with the body's
+    mass and principal moments (a plate for a thin body), and the leaves' tip in the body
+    frame (the end of the box's long axis farthest from the joint)."""
+    desc = meta.get("model_description") or {}
+    bodies = desc.get("bodies", [])
+    parents = {b["parent"] for b in bodies}
+    out = {}
+    for b in bodies:
+        G = np.asarray(b["inertia"], dtype=float)
+        m = G[3, 3]
+        if m <= 0:
+            continue
+        from . import inertia as _inertia
+        J = _inertia.rotational(G)
+        ev, Q = np.linalg.eigh(0.5 * (J + J.T))
+        Ix, Iy, Iz = ev
+        ext = np.sqrt(np.clip(6 * np.array([Iy + Iz - Ix, Ix + Iz - Iy, Ix + Iy - Iz]) / m, 0, None)) / 2
+        c = _inertia.com(G)
+        tip = None
+        if b["name"] not in parents and b["parent"] is not None:
+            H0 = np.asarray(b["pose"], dtype=float)
+            p = np.asarray((b.get("joint") or {}).get("point", (0.0, 0.0, 0.0)), dtype=float)
+            p_c = np.linalg.solve(H0, np.r_[p, 1.0])[:3]
+            k = int(np.argmax(ext))
+            ends = [c + s * ext[k] * Q[:, k] for s in (1, -1)]
+            tip = max(ends, key=lambda e: np.linalg.norm(e - p_c))
+        out[b["name"]] = (c, Q, np.maximum(ext, 1e-3 * ext.max()), tip)
+    return out
+
+
+def _box_faces(H, c, Q, ext):
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    pts = (H[:3, :3] @ (c[:, None] + Q @ (corners * ext).T) + H[:3, 3:4]).T
+    idx = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
+    return [pts[list(f)] for f in idx], pts
+
+
+def animate(result, path, frames: int = 60, fps: int = 15, dpi: int = 64, title: str | None = None):
+    """Render the motion as a GIF: each body as its inertia-equivalent box or plate, world
+    axes, and a trail of every wing tip (the leaves' outer ends). Returns the path."""
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    boxes = {b: g for b, g in _boxes(result.meta).items() if f"pose/{b}" in result.data}
+    if not boxes:
+        raise ValueError("animate: the result has no poses with a model description to draw")
+    idx = np.unique(np.linspace(0, len(result.t) - 1, min(frames, len(result.t))).astype(int))
+    poses = {b: result.pose(b) for b in boxes}
+    allpts = np.concatenate([_box_faces(poses[b][k], *boxes[b][:3])[1] for b in boxes for k in idx[::4]])
+    centre = 0.5 * (allpts.max(0) + allpts.min(0))
+    half = 0.5 * (allpts.max(0) - allpts.min(0)).max() * 1.1
+    tips = {b: np.array([poses[b][k][:3, :3] @ g[3] + poses[b][k][:3, 3] for k in range(len(result.t))])
+            for b, g in boxes.items() if g[3] is not None}
+    colors = plt.get_cmap("tab10")
+    fig = plt.figure(figsize=(4.6, 4.6))
+    ax = fig.add_subplot(projection="3d")
+
+    def draw(j):
+        k = idx[j]
+        ax.cla()
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_zlim(centre[2] - half, centre[2] + half)
+        ax.set_box_aspect((1, 1, 1))
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.set_zlabel("z")
+        for a, e in enumerate(np.eye(3)):
+            ax.plot(*np.c_[centre - half, centre - half + 0.3 * half * e], color="krgb"[a + 1], lw=1)
+        for n, (b, g) in enumerate(boxes.items()):
+            faces, _ = _box_faces(poses[b][k], *g[:3])
+            ax.add_collection3d(Poly3DCollection(faces, facecolor=colors(n % 10), edgecolor="k",
+                                                 linewidths=0.3, alpha=0.8))
+        for b, trail in tips.items():
+            ax.plot(*trail[max(0, k - 200):k + 1].T, lw=0.8, color="0.3")
+        ax.set_title(title or f"{result.meta.get('model', '')}   t = {result.t[k]:.2f} s", fontsize=9)
+        return []
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    path = Path(path)
+    anim.save(path, writer=PillowWriter(fps=fps), dpi=dpi)
+    plt.close(fig)
     return path

@@ -72,6 +72,7 @@ def main(argv=None) -> dict:
                           "wings": "plates 0.01 kg span 0.5 chord 0.2, hinge at y = +-0.15"},
                          {"t_final": t_final, "dt": DT, "rtol": RTOL, "atol": ATOL,
                           "method": res.meta["method"]})
+    report.save_motion(args, res)
     t = res.t
     viz.save(viz.time_plots(t, [
         ("wing angle [rad]", {"wing_L": res.q("wing_L"), "wing_R": res.q("wing_R")}),

@@ -95,6 +95,7 @@ def main(argv=None) -> dict:
                                                for th in THETAS}) for body in ("rod", "point")],
                       "Pendulum: rod and point mass, periods as the elliptic integral gives")
     viz.save(fig, args.out / "angle.png")
+    report.save_motion(args, runs["rod", 1.0])
     for c in cases:
         print(f"{c['body']:>5} theta0={c['theta0']:.1f}: T_exact={c['period_exact']:.10f} s "
               f"T_sim={c['period_sim']:.10f} s rel_error={c['rel_error']:.2e}")
