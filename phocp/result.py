@@ -130,6 +130,11 @@ class Result:
         E = self.energy()["total"]
         return E - E[0] - self.work()
 
+    def plot(self, what: str = "overview", **kw):
+        """A matplotlib figure of this result (see :func:`phocp.viz.plot_result`)."""
+        from .viz import plot_result
+        return plot_result(self, what, **kw)
+
     def summary(self) -> str:
         """A few lines saying what this result is."""
         m = self.meta

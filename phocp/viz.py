@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["use_backend", "show", "time_plots", "overlay", "save", "animate"]
+__all__ = ["use_backend", "show", "time_plots", "overlay", "save", "animate", "plot_result"]
 
 
 _SHOW = {"on": False}
@@ -150,3 +150,39 @@ def animate(result, path, frames: int = 60, fps: int = 15, dpi: int = 64, title:
     anim.save(path, writer=PillowWriter(fps=fps), dpi=dpi)
     plt.close(fig)
     return path
+
+
+# -- standard views of a result -------------------------------------------------------------
+
+def plot_result(result, what: str = "overview", bodies=None, joints=None):
+    """A figure of a result: ``"joints"`` (angles and efforts), ``"body"`` (position and
+    roll-pitch-yaw of the bodies, default the parent), ``"momentum"``, ``"energy"``
+    (energies, work and the balance), or ``"overview"`` (joints, parent, energy balance)."""
+    t = result.t
+    joints = list(joints or [j for j in result.joints if not j.startswith("testbed.")])
+    bodies = list(bodies or result.bodies[:1])
+
+    def series(kind, names):
+        out = {}
+        for n in names:
+            y = result[f"{kind}/{n}"]
+            if y.ndim == 1:
+                out[n] = y
+            else:
+                out.update({f"{n}[{k}]": y[:, k] for k in range(y.shape[1])})
+        return out
+
+    rpy = {f"{b} {a}": np.degrees(result.rpy(b)[:, k]) for b in bodies for k, a in enumerate(("roll", "pitch", "yaw"))}
+    pos = {f"{b} {a}": result.position(b)[:, k] for b in bodies for k, a in enumerate("xyz")}
+    energy = {"kinetic": result.kinetic(), "potential": result.potential(), "work": result.work()}
+    panels = {
+        "joints": [("joint angle", series("q", joints)), ("effort", series("effort", joints))],
+        "body": [("position [m]", pos), ("attitude [deg]", rpy)],
+        "momentum": [(f"momentum of {b}", {n: result.momentum(b)[:, k] for k, n in
+                                          enumerate(("Lx", "Ly", "Lz", "px", "py", "pz"))}) for b in bodies],
+        "energy": [("energy [J]", energy), ("E - E0 - work [J]", {"balance": result.energy_balance()})],
+    }
+    panels["overview"] = [panels["joints"][0], panels["body"][1], panels["energy"][1]]
+    if what not in panels:
+        raise ValueError(f"plot: what must be one of {sorted(panels)}, got {what!r}")
+    return time_plots(t, panels[what], f"{result.meta.get('model', '')}: {what}")

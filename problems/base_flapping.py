@@ -73,6 +73,7 @@ def main(argv=None) -> dict:
                          {"t_final": t_final, "dt": DT, "rtol": RTOL, "atol": ATOL,
                           "method": res.meta["method"]})
     report.save_motion(args, res)
+    free.subset(("pose", "q", "twist", "momentum"), 5).save(args.out / "result_zero_gravity")
     t = res.t
     viz.save(viz.time_plots(t, [
         ("wing angle [rad]", {"wing_L": res.q("wing_L"), "wing_R": res.q("wing_R")}),

@@ -1,0 +1,20 @@
+"""problems/analysis.ipynb runs headless from top to bottom on the committed results."""
+import json
+import os
+from pathlib import Path
+
+import matplotlib
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_analysis_notebook_executes(monkeypatch):
+    matplotlib.use("Agg")
+    monkeypatch.chdir(ROOT / "problems")
+    nb = json.loads((ROOT / "problems" / "analysis.ipynb").read_text())
+    scope: dict = {}
+    for cell in nb["cells"]:
+        if cell["cell_type"] == "code":
+            exec(compile("".join(cell["source"]), "analysis.ipynb", "exec"), scope)
+    assert scope["difference"] < 1e-9
+    assert os.path.basename(str(scope["root"])) == ROOT.name
