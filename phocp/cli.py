@@ -7,7 +7,7 @@ import importlib
 import pkgutil
 import sys
 
-__all__ = ["main", "problems"]
+__all__ = ["main", "problems", "gallery"]
 
 
 def problems() -> dict[str, str]:
@@ -31,12 +31,16 @@ def main(argv=None) -> int:
     run = sub.add_parser("run", help="run a problem (its own options follow its name)")
     run.add_argument("name", nargs="?", help="problem name (see phocp list)")
     run.add_argument("--all", action="store_true", help="run every problem (regenerates results/)")
+    sub.add_parser("gallery", help="print the README's gallery table from results/*/summary.json")
     anim = sub.add_parser("animate", help="re-render RESULT_DIR/animation.gif from its saved result")
     anim.add_argument("result_dir")
     anim.add_argument("--frames", type=int, default=60)
     args, rest = parser.parse_known_args(argv)
     if args.command == "animate":
         return _animate(args.result_dir, args.frames)
+    if args.command == "gallery":
+        print(gallery())
+        return 0
     known = problems()
     if args.command == "list":
         width = max(map(len, known), default=0)
@@ -56,6 +60,24 @@ def main(argv=None) -> int:
             print(f"== {name}", flush=True)
         importlib.import_module(f"phocp.problems.{name}").main(rest)
     return 0
+
+
+def gallery(results="results") -> str:
+    """The README's gallery: a row per problem with its animation, thesis section and the
+    headline figure of its committed summary (each script's ``THESIS`` and ``headline``)."""
+    import json
+    from pathlib import Path
+    rows = ["| problem | | thesis | headline (from `results/NAME/summary.json`) |", "|---|---|---|---|"]
+    for name in problems():
+        mod = importlib.import_module(f"phocp.problems.{name}")
+        path = Path(results) / name
+        summary = path / "summary.json"
+        headline = getattr(mod, "headline", lambda m: "")
+        line = headline(json.loads(summary.read_text())["metrics"]) if summary.exists() else "not run yet"
+        thumb = (f'<img src="{path.as_posix()}/animation.gif" width="110">'
+                 if (path / "animation.gif").exists() else "")
+        rows.append(f"| [`{name}`]({path.as_posix()}/) | {thumb} | {getattr(mod, 'THESIS', '')} | {line} |")
+    return "\n".join(rows)
 
 
 def _animate(result_dir: str, frames: int) -> int:

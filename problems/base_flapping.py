@@ -23,6 +23,7 @@ import numpy as np
 import phocp as ph
 from phocp import inertia, profiles, report, viz
 
+THESIS = "5.2, fig 5.2-5.4"
 T_FINAL, DT = 20.0, 0.01
 RTOL, ATOL = 1e-10, 1e-14
 AMPLITUDE, FREQUENCY = 0.5, 2.0
@@ -42,6 +43,12 @@ def build(gravity: float = 9.80665, compensate: bool = True) -> ph.Model:
     if compensate:
         m.compensate_gravity()
     return m
+
+
+def headline(m: dict) -> str:
+    return (f"energy balance {m['energy_balance_max_rel']:.1e} of peak kinetic energy over 20 s, "
+            f"joint power balance {m['power_balance_max_abs']:.0e} W, zero-gravity momentum drift "
+            f"{m['momentum_drift_max_rel']:.1e}")
 
 
 def main(argv=None) -> dict:

@@ -22,6 +22,7 @@ from scipy.special import ellipk
 import phocp as ph
 from phocp import inertia, lie, report, viz
 
+THESIS = "B.1"
 G0 = 9.80665
 MASS, LENGTH = 0.1, 1.0
 THETAS = (0.1, 1.0)
@@ -70,6 +71,11 @@ def measure(body: str, theta0: float, periods: float = 2.0):
     T_sim = 2 * zeros[-1] / len(zeros)  # the k-th zero of the rate falls at k T / 2
     return {"body": body, "theta0": theta0, "period_exact": float(T_exact),
             "period_sim": float(T_sim), "rel_error": float(abs(T_sim - T_exact) / T_exact)}, res
+
+
+def headline(m: dict) -> str:
+    return (f"period vs the exact elliptic integral, rod and point mass at 0.1 and 1.0 rad: "
+            f"relative error at most {m['rel_error_max']:.1e}")
 
 
 def main(argv=None) -> dict:

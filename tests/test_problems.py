@@ -1,5 +1,6 @@
 """Every problem script runs headless, and results/ still comes out of the code as committed."""
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -61,3 +62,11 @@ def test_unknown_problem_is_refused(capsys):
     assert cli.main(["run", "no_such_problem"]) == 2
     err = capsys.readouterr().err
     assert "no_such_problem" in err and "pendulum" in err
+
+
+def test_readme_gallery_is_current(monkeypatch):
+    """The README's gallery is what ``phocp gallery`` makes of the committed summaries."""
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(r"<!-- gallery -->\n(.*)\n<!-- /gallery -->", readme, re.S).group(1)
+    monkeypatch.chdir(ROOT)
+    assert block == cli.gallery()
