@@ -127,7 +127,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     n = max(1, int(round(t_final / dt)))
     grid = np.linspace(0.0, t_final, n + 1)
     per = min(n, max(1, int(round(segment / (t_final / n)))))
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps)}
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps),
+            "show_eval_warnings": False, "disable_internal_warnings": True}
     u_of = _input_signal(system, inputs)
     x = np.array(system.x0 if x0 is None else x0, dtype=float).reshape(-1)
     if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
@@ -156,8 +157,12 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
                 else:
                     r = Fk(x0=x, p=grid[k])
             except RuntimeError as exc:
-                error = exc
-                break
+                if m == 1:
+                    error = exc
+                    break
+                per = max(1, m // 8)  # keep what can be had: retry in shorter segments
+                F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of)
+                continue
             xs.append(np.array(r["xf"])[:, 1:])
             x = xs[-1][:, -1]
             k += m
@@ -170,12 +175,33 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if error is not None:
         reason = str(error).strip().splitlines()[-1] if str(error).strip() else repr(error)
         raise SimulationError(
-            f"{system.name}: {method.upper()} failed between t = {grid[k]:g} and {grid[min(k + per, n)]:g} s "
-            f"({reason}). The result up to t = {grid[k]:g} is kept in .result. What usually "
-            f"helps: a smaller rtol/atol ratio to the states' scale, a larger max_steps "
-            f"(now {max_steps}), or checking the drives and wrenches for discontinuities or "
-            f"singular poses.", res, grid[k])
+            f"{system.name}: {method.upper()} failed between t = {grid[k]:g} and {grid[k + 1]:g} s "
+            f"({reason}). {_diagnose(system, grid[k], grid[k + 1], x, u_of)} The result up to t = {grid[k]:g} "
+            f"is kept in .result. What usually helps: checking the drives and wrenches for "
+            f"discontinuities, NaN or singular poses near that time, tolerances suited to the "
+            f"states' scale (atol below the smallest meaningful state), or a larger max_steps "
+            f"(now {max_steps}).", res, grid[k])
     return res
+
+
+def _diagnose(system: System, t: float, t_next: float, x, u_of) -> str:
+    """Which equations go wrong just after the last good state: the first probe time in
+    (t, t_next] at which a rate or acceleration is not finite, else the fastest rates."""
+    d = system.dae
+    f = ca.Function("f", [d["t"], d["x"], d["z"], d["u"]], [d["ode"]])
+    for tp in (t, t + 1e-3 * (t_next - t), 0.5 * (t + t_next), t_next):
+        u = np.array(u_of(tp)).reshape(-1)
+        try:
+            z = system.consistent_z(tp, x, u)
+        except Exception as exc:  # a singular or non-finite composite inertia
+            return f"At t = {tp:g} the accelerations cannot be solved: {exc}."
+        ode = np.array(f(tp, x, z, u)).reshape(-1)
+        bad = [n for n, v in zip(system.x_names, ode) if not np.isfinite(v)]
+        bad += [n for n, v in zip(system.z_names, z) if not np.isfinite(v)]
+        if bad:
+            return f"At t = {tp:g} these are not finite: {', '.join(bad[:8])}."
+    fastest = [system.x_names[i] for i in np.argsort(-np.abs(ode))[:3]]
+    return f"At t = {t:g} the fastest-changing states are {', '.join(fastest)}."
 
 
 def _progress(show: bool | None, start: float, frac: float, name: str) -> None:

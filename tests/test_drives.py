@@ -66,14 +66,16 @@ def test_initial_twist_on_a_stand():
 
 
 def test_failed_run_keeps_what_it_had():
-    """An effort that turns NaN at t = 0.55 stops the run with a SimulationError that says
-    where, and keeps the samples before it."""
+    """An effort that turns NaN after t = 0.55 stops the run with a SimulationError that says
+    where, and keeps every sample before it (the failing segment is retried in pieces)."""
     drive = ph.Effort(lambda t, q, qd: ca.sqrt(0.55 - t) * 1e-3)
     with pytest.raises(ph.SimulationError) as e:
-        ph.simulate(hinge(drive), 1.0, 0.05, segment=0.25)
-    assert 0.45 <= e.value.t_reached <= 0.55
+        ph.simulate(hinge(drive), 1.0, 0.05)
+    assert e.value.t_reached == pytest.approx(0.55)  # the last output sample it could reach
     assert e.value.result.t[-1] == pytest.approx(e.value.t_reached)
-    assert "failed" in str(e.value) and "hinge" in str(e.value)
+    assert "failed between t = 0.55 and 0.6" in str(e.value) and "hinge" in str(e.value)
+    assert "not finite: qdot:arm" in str(e.value)
+    assert np.all(np.isfinite(e.value.result.q("arm")))
 
 
 def test_dc_motor_reaches_its_no_load_speed():
