@@ -135,6 +135,7 @@ class System:
     bodies: list[str] = field(default_factory=list)
     joints: list[str] = field(default_factory=list)
     u_names: list[str] = field(default_factory=list)
+    z_explicit: ca.SX | None = field(default=None, repr=False)
     _explicit: dict | None = field(default=None, repr=False)
 
     @property
@@ -148,7 +149,8 @@ class System:
             d = self.dae
             M = ca.jacobian(d["alg"], d["z"])
             b = ca.substitute(d["alg"], d["z"], ca.DM.zeros(d["z"].shape))
-            z = ca.solve(M, -b) if d["z"].numel() else ca.SX(0, 1)
+            z = self.z_explicit if self.z_explicit is not None else (
+                ca.solve(M, -b) if d["z"].numel() else ca.SX(0, 1))
             self._explicit = {"t": d["t"], "x": d["x"], "u": d["u"], "z": z,
                               "ode": ca.substitute(d["ode"], d["z"], z),
                               "z_of": ca.Function("z_of", [d["t"], d["x"], d["u"]], [z],
@@ -191,7 +193,7 @@ class _Vars:
     def __init__(self):
         self.x, self.x_names, self.x0, self.rates = [], [], [], {}
         self.z, self.z_names, self.u, self.u_names = [], [], [], []
-        self.motors = {}
+        self.z_blocks, self.motors = [], {}
 
     @staticmethod
     def _labels(label, size):
@@ -209,6 +211,7 @@ class _Vars:
     def unknown(self, label, size):
         s = ca.SX.sym(label, size)
         self.z.append(s)
+        self.z_blocks.append(label)
         self.z_names += self._labels(label, size)
         return s
 
@@ -233,7 +236,7 @@ def assemble(model: Model) -> System:
     v = _Vars()
     n = len(links)
     H0w, T, Td, A = [None] * n, [None] * n, [None] * n, [None] * n
-    q, qd, qdd, J = {}, {}, {}, {}
+    q, qd, qdd, J, bias, dynamic = {}, {}, {}, {}, {}, set()
     children = {i: [k for k, C in enumerate(links) if C.parent == i] for i in range(n)}
     root = model.root
     stand_rates = _stand_rates(model, links)
@@ -258,9 +261,13 @@ def assemble(model: Model) -> System:
             H_pc = ca.DM(L.H0)
             A[i] = ca.DM(lie.Ad(lie.H_inv(L.H0)))
             T[i], Td[i] = A[i] @ Tp, A[i] @ Tdp
+            bias[i] = ca.DM.zeros(6)
             H0w[i] = Hp @ H_pc
             continue
+        n_z = len(v.z)
         q[i], qd[i], qdd[i] = _joint_motion(L, t, v, stand_rates.get(L.name, 0.0))
+        if len(v.z) > n_z:
+            dynamic.add(i)
         # product of exponentials and its exact Jacobian (joints module docstring)
         P, V, Jdot_qd, cols = ca.DM.eye(4), ca.DM.zeros(6), ca.DM.zeros(6), []
         for j in range(k):
@@ -275,16 +282,18 @@ def assemble(model: Model) -> System:
         A[i] = lie.Ad(lie.H_inv(H_pc))
         T[i] = A[i] @ (Tp + V)
         Td[i] = A[i] @ (Tdp - lie.ad(V) @ Tp + Jdot_qd + J[i] @ qdd[i])
+        # what Td would be with the parent at rest and no unknown acceleration (for the ABA)
+        bias[i] = A[i] @ (-lie.ad(V) @ Tp + Jdot_qd + (0 if i in dynamic else J[i] @ qdd[i]))
         H0w[i] = Hp @ H_pc
 
     # backward pass: the wrench each joint supplies to its child (4.3), children first
     W = [None] * n
     total_mass = sum(_inertia.mass(L.G) for L in links)
-    ext_power = {}
+    ext_power, own = {}, [None] * n
     for i in reversed(range(n)):
         L = links[i]
         G = ca.DM(L.G)
-        Wi = G @ Td[i] - lie.ad(T[i]).T @ (G @ T[i])
+        Wi = -lie.ad(T[i]).T @ (G @ T[i])
         if g and not L.stand and L.name not in model.compensated:
             Wi -= G @ lie.Ad(lie.H_inv(H0w[i])) @ A_grv  # (4.2), (4.4); compensated: weightless
         if g and model.lumped_compensation and L.name == root.name:
@@ -298,6 +307,8 @@ def assemble(model: Model) -> System:
                 We = lie.Ad(H0w[i]).T @ We
             Wi -= We
             ext_power.setdefault(L.name, []).append(ca.dot(We, T[i]))
+        own[i] = Wi  # the body's own wrench terms, all but G Tdot
+        Wi = G @ Td[i] + Wi
         for c in children[i]:
             Wi += A[c].T @ W[c]
         W[i] = Wi
@@ -337,6 +348,8 @@ def assemble(model: Model) -> System:
         alg.append(residual)
         drive_power[mv["motor"].name] = booked
         stored_total += motor_outs[mv["motor"].name]["stored"]
+
+    z_explicit = None if v.motors else _articulated(links, A, J, bias, own, effort, dynamic, v)
 
     # work done on the model by drives and external wrenches, integrated under error control
     work_drive = {i: v.state(f"work:{i if isinstance(i, str) else links[i].name}", 1, 0.0, P)
@@ -399,7 +412,46 @@ def assemble(model: Model) -> System:
     residual_jac = ca.Function("residual_jac", [t, x, u], [M, b], ["t", "x", "u"], ["M", "b"])
     return System(model, links, dae, v.x_names, v.z_names, np.array(v.x0, float), outputs,
                   layout, residual_jac, [links[i].name for i in user],
-                  [links[i].name for i in q], v.u_names)
+                  [links[i].name for i in q], v.u_names, z_explicit)
+
+
+def _articulated(links, A, J, bias, own, effort, dynamic, v: _Vars):
+    """The algebraic unknowns in closed form by the articulated-body recursion (O(n) in the
+    number of bodies): inward, each body's articulated inertia ``IA`` and bias wrench ``pA``
+    (``W = IA Tdot + pA``), a free joint's DOFs eliminated by ``D = S.T IA S``; outward, the
+    accelerations. It solves exactly the residuals of :func:`assemble`."""
+    n = len(links)
+    IA = [ca.DM(L.G) for L in links]
+    pA = [own[i] for i in range(n)]
+    U, Dinv, u = {}, {}, {}
+    for c in reversed(range(n)):  # children (higher indices) are done when c is reached
+        if links[c].free_flyer:
+            continue
+        if c in dynamic:
+            S = A[c] @ J[c]
+            U[c] = IA[c] @ S
+            Dinv[c] = ca.inv(S.T @ U[c])
+            u[c] = effort[c] - S.T @ pA[c]
+            Ia = IA[c] - U[c] @ Dinv[c] @ U[c].T
+            pa = pA[c] + Ia @ bias[c] + U[c] @ (Dinv[c] @ u[c])
+        else:
+            Ia, pa = IA[c], pA[c] + IA[c] @ bias[c]
+        p = links[c].parent
+        if p >= 0:
+            IA[p] = IA[p] + A[c].T @ Ia @ A[c]
+            pA[p] = pA[p] + A[c].T @ pa
+    acc, z = [None] * n, {}
+    for i, L in enumerate(links):
+        if L.free_flyer:
+            acc[i] = -ca.solve(IA[i], pA[i])
+            z[f"twist_rate:{L.name}"] = acc[i]
+            continue
+        a = bias[i] + (A[i] @ acc[L.parent] if L.parent >= 0 else 0)
+        if i in dynamic:
+            z[f"qddot:{L.name}"] = Dinv[i] @ (u[i] - U[i].T @ a)
+            a = a + A[i] @ J[i] @ z[f"qddot:{L.name}"]
+        acc[i] = a
+    return ca.vertcat(*[z[label] for label in v.z_blocks]) if z else ca.SX(0, 1)
 
 
 def _motor_vars(motor, v: _Vars) -> dict:

@@ -3,12 +3,14 @@
 Two integrators, one set of equations (the two passes of :mod:`phocp.assemble`):
 
 - ``"idas"``: the implicit index-1 DAE itself (x, z, ode, alg), BDF;
-- ``"cvodes"``: the explicit form, z solved from the linear residual in closed form,
-  integrated with CVODES's Adams method, which suits these non-stiff models best
-  (several times faster at the same accuracy).
+- ``"cvodes"``: the explicit form, z solved in closed form (the articulated-body recursion,
+  or a dense solve for motor-driven models), integrated with CVODES's Adams method, which
+  suits these non-stiff models best (several times faster at the same accuracy);
+- ``"cvodes-bdf"``: the same with BDF, for stiff models (chains of spring-damper joints).
 
-``method="auto"`` takes CVODES when the algebraic unknowns are few (up to 24) and IDAS
-otherwise. The horizon is integrated in segments by one integrator whose time is shifted
+``method="auto"`` takes CVODES whenever the explicit form is cheap (the articulated-body
+recursion for any tree whose drives are not motors, or few unknowns), with BDF when the
+model is stiff (a fast mode at the start, see :data:`STIFF_RATE`), and IDAS otherwise. The horizon is integrated in segments by one integrator whose time is shifted
 by a parameter; each segment starts from consistent algebraic values (one linear solve),
 and what the finished segments computed is kept if a later one fails or the user
 interrupts the run.
@@ -54,7 +56,24 @@ def _positive(name: str, value) -> float:
     return float(value)
 
 
-METHODS = ("auto", "idas", "cvodes")
+METHODS = ("auto", "idas", "cvodes", "cvodes-bdf")
+
+
+STIFF_RATE = 500.0  # 1/s: eigenvalue magnitude above which "auto" takes BDF over Adams
+
+
+def _auto_method(system: System, x0, u0) -> str:
+    """CVODES on the explicit form where it is cheap (the articulated-body recursion, or few
+    unknowns), IDAS on the DAE otherwise; Adams unless the ODE's Jacobian at the start has an
+    eigenvalue beyond ``STIFF_RATE`` (a stiff spring chain), where BDF takes far fewer steps."""
+    if system.z_explicit is None and len(system.z_names) > 24:
+        return "idas"
+    e = system.explicit()
+    if e["x"].numel() == 0:
+        return "cvodes"
+    jac = ca.Function("ode_jacobian", [e["t"], e["x"], e["u"]], [ca.jacobian(e["ode"], e["x"])])
+    rate = np.max(np.abs(np.linalg.eigvals(np.array(jac(0.0, x0, u0), dtype=float))))
+    return "cvodes-bdf" if rate > STIFF_RATE else "cvodes"
 
 
 def _input_signal(system: System, inputs) -> ca.Function:
@@ -87,10 +106,12 @@ def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dic
     dae = {"t": tau, "x": d["x"], "p": offset, "ode": exprs[0]}
     if method == "idas":
         dae.update(z=d["z"], alg=exprs[1])
-        opts = dict(opts, calc_ic=True)
+        # the accelerations z follow from x (index 1); leaving them out of the error test
+        # keeps IDAS from chasing their extrapolation error (hundreds of times fewer steps)
+        opts = dict(opts, calc_ic=True, suppress_algebraic=True)
     else:
-        opts = dict(opts, linear_multistep_method="adams")
-    return ca.integrator(method, method, dae, 0.0, grid, opts)
+        opts = dict(opts, linear_multistep_method="bdf" if method == "cvodes-bdf" else "adams")
+    return ca.integrator(method.replace("-", "_"), method.split("-")[0], dae, 0.0, grid, opts)
 
 
 def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-10,
@@ -99,8 +120,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     """Integrate ``system`` (a :class:`System`, or a :class:`Model` to assemble) from t = 0 to
     ``t_final`` and sample the outputs every ``dt`` (the last sample falls on ``t_final``).
 
-    ``rtol``/``atol``: the integrator's tolerances. ``method``: "auto", "idas" or "cvodes"
-    (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
+    ``rtol``/``atol``: the integrator's tolerances. ``method``: "auto", "idas", "cvodes" or
+    "cvodes-bdf" (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
     seconds of model time integrated between saves of what is done (restarts cost a little
     accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
     when the run takes over a second). ``x0``: a start state in the order of
@@ -122,8 +143,6 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
         raise ValueError(f"simulate: dt = {dt:g} is longer than t_final = {t_final:g}")
     if method not in METHODS:
         raise ValueError(f"simulate: method must be one of {METHODS}, got {method!r}")
-    if method == "auto":
-        method = "cvodes" if len(system.z_names) <= 24 else "idas"
     n = max(1, int(round(t_final / dt)))
     grid = np.linspace(0.0, t_final, n + 1)
     per = min(n, max(1, int(round(segment / (t_final / n)))))
@@ -135,6 +154,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
         raise ValueError(f"simulate: x0 must be {system.x0.size} finite numbers in the order of "
                          f"system.x_names, got shape {x.shape}")
     system.consistent_z(0.0, x, u_of(0.0))  # refuses a singular model before integrating
+    if method == "auto":
+        method = _auto_method(system, x, np.array(u_of(0.0)).reshape(-1))
     xs = [x[:, None]]
     meta = {"model": system.name, "phocp_version": __version__, "method": method,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,

@@ -107,7 +107,9 @@ def test_crank_rod_power_continuity():
     for side, s in (("L", 1), ("R", -1)):
         m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=(-s, 0, 0), point=(0, s * 0.15, 0)),
                 inertia=inertia.plate(0.018, 1.0, 0.2, "y"), pose=ph.pose((0, s * 0.65, 0)), drive=crank)
-    res = ph.simulate(m, 3.0, 0.01, rtol=1e-10, atol=1e-13)
+    # Adams resolves the electrical mode (R/L = 1000/s) that makes "auto" pick BDF, whose
+    # global error per tolerance is larger
+    res = ph.simulate(m, 3.0, 0.01, rtol=1e-10, atol=1e-13, method="cvodes")
     E_in = res["motor/motor/electrical_work"]
     assert np.max(np.abs(res["motor/motor/continuity"])) < 1e-8 * E_in[-1]
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * np.max(res.energy()["total"])
