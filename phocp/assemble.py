@@ -162,10 +162,13 @@ class System:
         return self.explicit()["z_of"]
 
     def z_at(self, t, X, U) -> np.ndarray:
-        """``consistent_z`` at many samples at once: t (N,), X (nx, N), U (nu, N) -> (nz, N)."""
+        """``consistent_z`` at many samples at once: t (N,), X (nx, N), U (nu, N) -> (nz, N)
+        (by the articulated-body recursion where the model has it, else batched solves)."""
         N, nz = len(t), len(self.z_names)
         if nz == 0:
             return np.zeros((0, N))
+        if self.z_explicit is not None:
+            return np.array(self.z_of().map(N)(np.reshape(t, (1, -1)), X, U), dtype=float)
         M, b = (np.array(v, dtype=float) for v in self.residual_jac.map(N)(np.reshape(t, (1, -1)), X, U))
         M = M.reshape(nz, N, nz).transpose(1, 0, 2)
         return np.linalg.solve(M, -b.T[:, :, None])[:, :, 0].T
@@ -208,12 +211,18 @@ class _Vars:
             self.rates[label] = rate
         return s
 
-    def unknown(self, label, size):
+    def unknown(self, label, size, register=True):
+        """An algebraic unknown; ``register=False`` defers its place in z to :meth:`register`
+        (z is kept in the order of the residual rows, so the Jacobian is symmetric)."""
         s = ca.SX.sym(label, size)
+        if register:
+            self.register(label, s)
+        return s
+
+    def register(self, label, s):
         self.z.append(s)
         self.z_blocks.append(label)
-        self.z_names += self._labels(label, size)
-        return s
+        self.z_names += self._labels(label, s.numel())
 
     def input(self, label, size):
         s = ca.SX.sym(label, size)
@@ -346,6 +355,7 @@ def assemble(model: Model) -> System:
     for mv in v.motors.values():
         residual, booked, motor_outs[mv["motor"].name] = _motor_equations(mv, t, effort, index, v)
         alg.append(residual)
+        v.register(f"omega_rate:{mv['motor'].name}", mv["omega_rate"])
         drive_power[mv["motor"].name] = booked
         stored_total += motor_outs[mv["motor"].name]["stored"]
 
@@ -461,7 +471,7 @@ def _motor_vars(motor, v: _Vars) -> dict:
         n = motor.name
         mv = {"motor": motor, "joints": [],
               "theta": v.state(f"theta:{n}", 1, 0.0), "omega": v.state(f"omega:{n}", 1, 0.0),
-              "omega_rate": v.unknown(f"omega_rate:{n}", 1),
+              "omega_rate": v.unknown(f"omega_rate:{n}", 1, register=False),
               "current": v.state(f"current:{n}", 1, 0.0) if motor.L > 0 else None}
         v.rates[f"theta:{n}"], v.rates[f"omega:{n}"] = mv["omega"], mv["omega_rate"]
         v.motors[id(motor)] = mv

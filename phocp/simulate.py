@@ -26,6 +26,7 @@ import numpy as np
 
 from . import __version__
 from .assemble import System, assemble
+from .compile import compiled
 from .model import Model
 from .result import Result
 
@@ -71,8 +72,18 @@ def _auto_method(system: System, x0, u0) -> str:
     e = system.explicit()
     if e["x"].numel() == 0:
         return "cvodes"
-    jac = ca.Function("ode_jacobian", [e["t"], e["x"], e["u"]], [ca.jacobian(e["ode"], e["x"])])
-    rate = np.max(np.abs(np.linalg.eigvals(np.array(jac(0.0, x0, u0), dtype=float))))
+    # the largest |eigenvalue| of d ode / d x at the start, by power iteration on
+    # Jacobian-vector products (forward mode: O(n) each, no dense Jacobian)
+    v = ca.SX.sym("v", e["x"].numel())
+    jv = ca.Function("ode_jtimes", [e["t"], e["x"], e["u"], v], [ca.jtimes(e["ode"], e["x"], v)])
+    w = np.random.default_rng(0).normal(size=e["x"].numel())
+    growth = []
+    for _ in range(40):
+        w = np.array(jv(0.0, x0, u0, w / np.linalg.norm(w)), dtype=float).reshape(-1)
+        growth.append(np.linalg.norm(w))
+        if not np.all(np.isfinite(w)) or growth[-1] == 0:
+            return "cvodes"
+    rate = np.exp(np.mean(np.log(growth[10:])))
     return "cvodes-bdf" if rate > STIFF_RATE else "cvodes"
 
 
@@ -98,14 +109,18 @@ def _input_signal(system: System, inputs) -> ca.Function:
 
 
 def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dict,
-                        u_of: ca.Function) -> ca.Function:
+                        u_of: ca.Function, compile: bool = False) -> ca.Function:
     offset, tau = ca.SX.sym("t_offset"), ca.SX.sym("tau")
     d = system.dae if method == "idas" else system.explicit()
     exprs = [d["ode"], d["alg"]] if method == "idas" else [d["ode"]]
     exprs = ca.substitute(exprs, [d["t"], d["u"]], [tau + offset, u_of(tau + offset)])
-    dae = {"t": tau, "x": d["x"], "p": offset, "ode": exprs[0]}
+    z = d["z"] if method == "idas" else ca.SX(0, 1)
+    alg = exprs[1] if method == "idas" else ca.SX(0, 1)
+    dae = ca.Function("dynamics", [tau, d["x"], z, offset, ca.SX(0, 1)],
+                      [exprs[0], alg, ca.SX(0, 1), ca.SX(0, 1)], ca.dyn_in(), ca.dyn_out())
+    if compile:
+        dae = compiled(dae)
     if method == "idas":
-        dae.update(z=d["z"], alg=exprs[1])
         # the accelerations z follow from x (index 1); leaving them out of the error test
         # keeps IDAS from chasing their extrapolation error (hundreds of times fewer steps)
         opts = dict(opts, calc_ic=True, suppress_algebraic=True)
@@ -116,7 +131,7 @@ def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dic
 
 def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-10,
              method: str = "auto", max_steps: int = 100000, segment: float = 100.0,
-             progress: bool | None = None, x0=None, inputs=None) -> Result:
+             progress: bool | None = None, x0=None, inputs=None, compile: bool = False) -> Result:
     """Integrate ``system`` (a :class:`System`, or a :class:`Model` to assemble) from t = 0 to
     ``t_final`` and sample the outputs every ``dt`` (the last sample falls on ``t_final``).
 
@@ -127,7 +142,9 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     when the run takes over a second). ``x0``: a start state in the order of
     ``system.x_names`` (default ``system.x0``: joints at 0, the parent at its pose).
     ``inputs``: ``{joint: fn(t)}`` (a list of functions for a multi-DOF joint), the signals
-    of :class:`phocp.Input` drives.
+    of :class:`phocp.Input` drives. ``compile``: integrate and sample with C compiled from
+    the model's functions (:mod:`phocp.compile`; cached on disk, so only the first run of a
+    model pays for the compiler).
 
     Raises :class:`SimulationError` (the result so far in ``.result``) when the integrator
     fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
@@ -157,7 +174,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if method == "auto":
         method = _auto_method(system, x, np.array(u_of(0.0)).reshape(-1))
     xs = [x[:, None]]
-    meta = {"model": system.name, "phocp_version": __version__, "method": method,
+    meta = {"model": system.name, "phocp_version": __version__, "method": method, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
             "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
             "model_description": system.model.describe()}
@@ -166,12 +183,12 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if x.size == 0:  # nothing moves: the outputs are the same at every time
         xs, k = [np.zeros((0, n + 1))], n
     else:
-        F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of)
+        F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile)
     try:
         while k < n:
             m = min(per, n - k)
             Fk = F if m == per else _shifted_integrator(system, method, grid[k:k + m + 1] - grid[k],
-                                                        opts, u_of)
+                                                        opts, u_of, compile)
             try:
                 if method == "idas":
                     r = Fk(x0=x, z0=system.consistent_z(grid[k], x, u_of(grid[k])), p=grid[k])
@@ -182,17 +199,18 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
                     error = exc
                     break
                 per = max(1, m // 8)  # keep what can be had: retry in shorter segments
-                F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of)
+                F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile)
                 continue
             xs.append(np.array(r["xf"])[:, 1:])
             x = xs[-1][:, -1]
             k += m
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
-        res = _collect(system, grid[:k + 1], xs, u_of, meta, start, f"interrupted at t = {grid[k]:g}")
+        res = _collect(system, grid[:k + 1], xs, u_of, meta, start, f"interrupted at t = {grid[k]:g}",
+                       compile)
         raise SimulationInterrupted(res) from None
     status = "complete" if error is None else f"failed at t = {grid[k]:g}"
-    res = _collect(system, grid[:k + 1], xs, u_of, meta, start, status)
+    res = _collect(system, grid[:k + 1], xs, u_of, meta, start, status, compile)
     if error is not None:
         reason = str(error).strip().splitlines()[-1] if str(error).strip() else repr(error)
         raise SimulationError(
@@ -236,14 +254,18 @@ def _progress(show: bool | None, start: float, frac: float, name: str) -> None:
     sys.stderr.flush()
 
 
-def _collect(system: System, t, xs, u_of, meta, start, status) -> Result:
+def _collect(system: System, t, xs, u_of, meta, start, status, compile=False) -> Result:
     """Outputs at the samples; the algebraic unknowns are solved afresh from each sampled
     state (to round-off, not to the integrator's tolerance)."""
     X = np.hstack(xs)[:, :len(t)]
     N = X.shape[1]
     U = np.array(u_of.map(N)(t.reshape(1, -1)))
-    Z = system.z_at(t, X, U)
-    Y = np.array(system.outputs.map(N)(t.reshape(1, -1), X, Z, U))
+    if compile and system.z_explicit is not None:
+        Z = np.array(compiled(system.z_of(), False).map(N)(t.reshape(1, -1), X, U), dtype=float)
+    else:
+        Z = system.z_at(t, X, U)
+    outputs = compiled(system.outputs, False) if compile else system.outputs
+    Y = np.array(outputs.map(N)(t.reshape(1, -1), X, Z, U))
     data = {"x": X.T, "z": Z.T, "u": U.T}
     for key, (s, shape) in system.layout.items():
         r, c = shape

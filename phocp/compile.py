@@ -1,0 +1,73 @@
+"""Compiled CasADi functions: C code from CasADi's code generator, built by the system's C
+compiler into a shared library, cached on disk by a hash of the function.
+
+The cache lives in ``$PHOCP_CACHE`` (default ``~/.cache/phocp``); a second run of the same
+model finds its library there and compiles nothing. Without a compiler (``$CC``, ``cc`` or
+``gcc`` on the PATH) or when compiling fails, :func:`compiled` says so once and returns the
+function as it was, so everything still runs, only slower.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["compiled", "cache_dir", "compiler"]
+
+_WARNED: set = set()
+FLAGS = ("-O2", "-shared", "-fPIC")
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept."""
+    return Path(os.environ.get("PHOCP_CACHE", Path.home() / ".cache" / "phocp"))
+
+
+def compiler() -> str | None:
+    """The C compiler to use, or None."""
+    for cc in (os.environ.get("CC"), "cc", "gcc"):
+        if cc and shutil.which(cc):
+            return shutil.which(cc)
+    return None
+
+
+def _note(message: str) -> None:
+    if message not in _WARNED:
+        _WARNED.add(message)
+        print(f"phocp: {message}", file=sys.stderr)
+
+
+def compiled(f: ca.Function, derivatives: bool = True) -> ca.Function:
+    """``f`` as a compiled external function (with its Jacobian when ``derivatives``, which
+    integrators and Newton iterations ask for), from the cache when it is there."""
+    cc = compiler()
+    if cc is None:
+        _note("no C compiler found ($CC, cc, gcc): running CasADi's virtual machine instead")
+        return f
+    key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
+                         .encode()).hexdigest()[:20]
+    name = f"{f.name()}_{key}"
+    lib = cache_dir() / f"{name}.so"
+    if not lib.exists():
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+            cg = ca.CodeGenerator(f"{name}.c")
+            cg.add(f)
+            if derivatives:
+                cg.add(f.jacobian())
+            cg.generate(tmp + os.sep)
+            out = Path(tmp) / f"{name}.so"
+            run = subprocess.run([cc, *FLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(out), "-lm"],
+                                 capture_output=True, text=True)
+            if run.returncode != 0:
+                _note(f"compiling {f.name()} failed ({run.stderr.strip()[:200]}); "
+                      f"running CasADi's virtual machine instead")
+                return f
+            os.replace(out, lib)
+    return ca.external(f.name(), str(lib))
