@@ -55,11 +55,28 @@ def main(argv=None) -> int:
         print(f"phocp run: unknown problem {unknown[0]!r}; known problems: {', '.join(known)}",
               file=sys.stderr)
         return 2
+    failed = []
     for name in names:
         if args.all:
             print(f"== {name}", flush=True)
-        importlib.import_module(f"phocp.problems.{name}").main(rest)
-    return 0
+        try:
+            importlib.import_module(f"phocp.problems.{name}").main(rest)
+        except (Exception, KeyboardInterrupt) as exc:
+            if getattr(exc, "result", None) is None:  # not a run that failed with what it had
+                raise
+            kept = _keep_partial(exc, name, rest)
+            print(f"phocp run {name}: {exc}\n  what was computed is saved in {kept}", file=sys.stderr)
+            if isinstance(exc, KeyboardInterrupt):
+                return 130
+            failed.append(name)
+    return 1 if failed else 0
+
+
+def _keep_partial(exc, name: str, rest: list[str]):
+    """Save the result a failed or interrupted run kept, next to where the run writes."""
+    from pathlib import Path
+    out = Path(rest[rest.index("--out") + 1]) if "--out" in rest[:-1] else Path("results") / name
+    return exc.result.save(out / "partial")
 
 
 def gallery(results="results") -> str:

@@ -70,3 +70,27 @@ def test_readme_gallery_is_current(monkeypatch):
     block = re.search(r"<!-- gallery -->\n(.*)\n<!-- /gallery -->", readme, re.S).group(1)
     monkeypatch.chdir(ROOT)
     assert block == cli.gallery()
+
+
+def test_failed_run_keeps_its_result_and_exits_non_zero(tmp_path, monkeypatch, capsys):
+    """A problem whose simulation fails: phocp run says why, saves what was computed in
+    OUT/partial, and exits 1."""
+    import types
+
+    import phocp as ph
+    from phocp import inertia
+
+    def main(argv):
+        m = ph.Model("breaks", gravity=0.0)
+        m.parent("base", inertia=inertia.sphere(1.0, 0.1))
+        m.testbed(free=())
+        m.child("arm", parent="base", joint=ph.Revolute(axis=(0, 0, 1)), inertia=inertia.rod(0.3, 0.4, "x"),
+                pose=ph.pose((0.2, 0, 0)), drive=ph.Effort(lambda t, q, qd: ph.profiles.ca.sqrt(0.3 - t)))
+        ph.simulate(m, 1.0, 0.05)
+
+    monkeypatch.setattr(cli, "problems", lambda: {"breaks": "a run that fails"})
+    monkeypatch.setitem(__import__("sys").modules, "phocp.problems.breaks", types.SimpleNamespace(main=main))
+    assert cli.main(["run", "breaks", "--out", str(tmp_path)]) == 1
+    assert "failed between t = 0.3" in capsys.readouterr().err
+    kept = ph.load_result(tmp_path / "partial")
+    assert kept.t[-1] == pytest.approx(0.3) and kept.meta["status"].startswith("failed")
