@@ -79,13 +79,13 @@ def _keep_partial(exc, name: str, rest: list[str]):
     return exc.result.save(out / "partial")
 
 
-def gallery(results="results") -> str:
+def gallery(results="results", names=None) -> str:
     """The README's gallery: a row per problem with its animation, thesis section and the
     headline figure of its committed summary (each script's ``THESIS`` and ``headline``)."""
     import json
     from pathlib import Path
     rows = ["| problem | | thesis | headline (from `results/NAME/summary.json`) |", "|---|---|---|---|"]
-    for name in problems():
+    for name in (problems() if names is None else names):
         mod = importlib.import_module(f"phocp.problems.{name}")
         path = Path(results) / name
         summary = path / "summary.json"

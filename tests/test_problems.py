@@ -10,7 +10,8 @@ from phocp import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted(cli.problems())
-CHEAP_AT_FULL_LENGTH = ["pendulum", "base_flapping", "sweep_infinite", "joint_types", "robird"]
+CHEAP_AT_FULL_LENGTH = ["pendulum", "base_flapping", "sweep_infinite", "joint_types", "robird",
+                        "multichild_flaps", "gull_wing", "fully_adaptive"]
 
 
 @pytest.mark.parametrize("name", PROBLEMS)
