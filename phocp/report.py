@@ -25,6 +25,7 @@ def parse_args(name: str, argv=None, doc: str | None = None) -> argparse.Namespa
     p.add_argument("--quick", action="store_true", help="short horizon (tests, smoke runs)")
     p.add_argument("--out", default=None, help=f"output directory (default results/{name})")
     p.add_argument("--no-show", action="store_true", help="write figures, open no window")
+    p.add_argument("--no-animation", action="store_true", help="save the motion, render no GIF")
     args = p.parse_args(argv)
     args.out = Path(args.out if args.out is not None else Path("results") / name)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -61,7 +62,8 @@ def save_motion(args: argparse.Namespace, result, samples: int = 400) -> Path:
     every = max(1, len(result.t) // samples)
     light = result.subset(("pose", "q", "qdot", "effort"), every)
     light.save(args.out / "result")
-    viz.animate(light, args.out / "animation.gif", frames=10 if args.quick else 60)
+    if not getattr(args, "no_animation", False):
+        viz.animate(light, args.out / "animation.gif", frames=10 if args.quick else 60)
     return args.out / "animation.gif"
 
 

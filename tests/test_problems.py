@@ -11,15 +11,19 @@ from phocp import cli
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted(cli.problems())
 CHEAP_AT_FULL_LENGTH = ["pendulum", "base_flapping", "sweep_infinite", "joint_types", "robird",
-                        "multichild_flaps", "gull_wing", "fully_adaptive"]
+                        "multichild_flaps", "gull_wing", "fully_adaptive", "sweeping_wing", "perching",
+                        "lishawk"]
 
 
 @pytest.mark.parametrize("name", PROBLEMS)
 def test_problem_runs_quick(name, tmp_path):
-    assert cli.main(["run", name, "--quick", "--no-show", "--out", str(tmp_path)]) == 0
+    animate = name == "base_flapping"  # one problem renders its animation; the rest skip it
+    flags = [] if animate else ["--no-animation"]
+    assert cli.main(["run", name, "--quick", "--no-show", "--out", str(tmp_path), *flags]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["problem"] == name and summary["quick"] is True
     assert list(tmp_path.glob("*.png")), "a problem writes its figures"
+    assert (tmp_path / "animation.gif").exists() == animate
 
 
 def _compare(new, old, path="metrics"):
@@ -47,7 +51,7 @@ def _compare(new, old, path="metrics"):
 def test_committed_results_are_current(name, tmp_path):
     committed = json.loads((ROOT / "results" / name / "summary.json").read_text())
     assert committed["command"] == f"phocp run {name}" and not committed["quick"]
-    cli.main(["run", name, "--no-show", "--out", str(tmp_path)])
+    cli.main(["run", name, "--no-show", "--no-animation", "--out", str(tmp_path)])
     fresh = json.loads((tmp_path / "summary.json").read_text())
     _compare(fresh["metrics"], committed["metrics"])
     assert fresh["parameters"] == committed["parameters"]
