@@ -16,7 +16,7 @@ from pathlib import Path
 from . import __version__
 from .result import _atomic, _jsonable
 
-__all__ = ["parse_args", "write_summary", "save_motion", "Timer"]
+__all__ = ["parse_args", "write_summary", "save_motion", "finish", "Timer"]
 
 
 def parse_args(name: str, argv=None, doc: str | None = None) -> argparse.Namespace:
@@ -65,6 +65,15 @@ def save_motion(args: argparse.Namespace, result, samples: int = 400) -> Path:
     if not getattr(args, "no_animation", False):
         viz.animate(light, args.out / "animation.gif", frames=10 if args.quick else 60)
     return args.out / "animation.gif"
+
+
+def finish(metrics: dict) -> dict:
+    """The end of every problem script: print the metrics, open the figures if asked."""
+    from . import viz
+    for k, v in metrics.items():
+        print(f"{k}: {v}")
+    viz.show()
+    return metrics
 
 
 class Timer:

@@ -93,10 +93,7 @@ def main(argv=None) -> dict:
         ("wing angle [rad]", {"wing_L": res.q("wing_L")}),
         ("body z [m]", {"z": res.position("body")[:, 2]}),
     ], "Base flapping: inertial bobbing of the body (thesis fig. 5.4)"), args.out / "momentum.png")
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

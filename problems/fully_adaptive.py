@@ -162,10 +162,7 @@ def main(argv=None) -> dict:
         ("energy balance [J]", {"E - E0 - work": res.energy_balance()}),
         ("test bed moment [N m]", {n: res.reaction()[:, k] for k, n in enumerate(("Mx", "My", "Mz"))}),
     ], "Fully adaptive UAV: energy balance and what the test bed holds"), args.out / "balance.png")
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

@@ -182,10 +182,7 @@ def main(argv=None) -> dict:
         ("energy balance [J]", {"E - E0 - work": res.energy_balance()}),
         ("power balance [W]", {"max over joints": res.power_balance()}),
     ], "Gull wing: energy and power balance"), args.out / "balance.png")
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

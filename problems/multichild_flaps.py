@@ -181,10 +181,7 @@ def main(argv=None) -> dict:
         ("energy balance [J]", {"E - E0 - work": res.energy_balance()}),
         ("body z [m]", {"z": res.position("body")[:, 2]}),
     ], "Multichild flaps: power and energy balance"), args.out / "balance.png")
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

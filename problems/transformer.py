@@ -173,10 +173,7 @@ def main(argv=None) -> dict:
         ("energy balance [J]", {"5.4": (t, res.energy_balance()), "B.2": (t, free.energy_balance())}),
     ], f"Transformer: no drift over {t_final:.0f} s (20-sim: 18 % of the amplitude at 157 s)"),
         args.out / "drift.png")
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    return report.finish(metrics)
 
 
 def _first(res: ph.Result, seconds: float) -> ph.Result:
