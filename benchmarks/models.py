@@ -290,7 +290,7 @@ def mujoco_xml(spec: Spec, timestep: float = 1e-3) -> str:
         'boundinertia="0"/>',
         f'  <option timestep="{timestep:.17g}" integrator="RK4" gravity="0 0 0">',
         '    <flag contact="disable" constraint="disable" equality="disable" limit="disable" '
-        'frictionloss="disable" energy="enable"/>',
+        'frictionloss="disable" energy="enable" autoreset="disable"/>',
         '  </option>',
         '  <worldbody>', *lines, '  </worldbody>',
         '  <actuator>',

@@ -1,0 +1,34 @@
+"""Optimal control on the model's own equations: direct collocation of the implicit DAE that
+:func:`phocp.assemble` builds, solved with IPOPT through CasADi.
+
+    import phocp as ph
+    from phocp import ocp
+
+    prob = ocp.Problem(model, controls=["shoulder_L.rz", "elbow_L", "wrist_L"], horizon=0.4)
+    prob.bounds("elbow_L", q=(-0.6, 0.2)).periodic().final(yaw=np.radians(10))
+    prob.minimize(ocp.PositiveWork(), 1e-9 * ocp.Smoothness())
+    sol = prob.solve(ocp.DirectCollocation(N=40, degree=3, scheme="legendre"))
+    sol.result                  # a phocp.Result, as simulate returns
+    sol.stats                   # IPOPT's status, iterations, times
+    sol.verify().max_abs        # re-simulated with phocp.simulate: the collocation error
+
+Modules: :mod:`~phocp.ocp.problem` (the statement), :mod:`~phocp.ocp.handover` (joints to
+the optimiser), :mod:`~phocp.ocp.context` (the statement read against the system, every
+problem reported at once), :mod:`~phocp.ocp.signals` (quantities by name for path and final
+conditions), :mod:`~phocp.ocp.collocation` (the polynomials), :mod:`~phocp.ocp.scaling`
+(typical magnitudes from a probe), :mod:`~phocp.ocp.transcription` (the NLP),
+:mod:`~phocp.ocp.nlp` (its exact derivatives from blocks), :mod:`~phocp.ocp.solution`
+(results, guesses, verification).
+"""
+from .collocation import DirectCollocation
+from .problem import (EffortSquared, FinalTime, FreeTime, PositiveWork, Problem, ProblemError,
+                      Smoothness, Term)
+from .solution import (OptimizationError, Solution, SolveStats, Verification, initial_guess,
+                       positive_work, turn)
+from .signals import Signals
+from .transcription import Ipopt, Transcription
+
+__all__ = ["Problem", "ProblemError", "FreeTime", "DirectCollocation", "Ipopt", "Transcription",
+           "Signals", "Term", "PositiveWork", "EffortSquared", "Smoothness", "FinalTime",
+           "Solution", "SolveStats", "Verification", "OptimizationError", "initial_guess",
+           "positive_work", "turn"]

@@ -23,13 +23,40 @@ evaluation is one pass over small compiled-once SX functions.
 """
 from __future__ import annotations
 
+import hashlib
+import os
+import subprocess
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Block", "BlockNLP"]
+__all__ = ["Block", "BlockNLP", "compiled", "CACHE"]
+
+CACHE = Path(os.environ.get("PHOCP_CACHE", Path.home() / ".cache" / "phocp"))
+
+
+def compiled(f: ca.Function, cache: Path | None = None, flags=("-O1",)) -> ca.Function:
+    """``f`` as C code compiled into a shared library (``cc``, ``flags``), kept in ``cache``
+    under the hash of its source, so that the same function is compiled once per machine;
+    loaded back with ``casadi.external``. Only for evaluation (no derivatives of it)."""
+    cg = ca.CodeGenerator(f"{f.name()}_gen", {"with_header": False})
+    cg.add(f)
+    src = cg.dump()
+    key = hashlib.sha256((src + " ".join(flags)).encode()).hexdigest()[:20]
+    lib = Path(CACHE if cache is None else cache) / f"{f.name()}_{key}.so"
+    if not lib.exists():
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+            c_file, so_file = Path(tmp) / "f.c", Path(tmp) / "f.so"
+            c_file.write_text(src)
+            subprocess.run([os.environ.get("CC", "cc"), *flags, "-shared", "-fPIC", "-o", str(so_file),
+                            str(c_file), "-lm"], check=True, capture_output=True)
+            os.replace(so_file, lib)
+    return ca.external(f.name(), str(lib))
 
 
 @dataclass(frozen=True)
@@ -75,8 +102,9 @@ class BlockNLP:
     """The NLP above: ``n_w`` variables, ``blocks``, constant ``A`` (ng x nw), ``B`` (ng x nPhi),
     objective weights ``c`` (nPhi) and ``a`` (nw)."""
 
-    def __init__(self, n_w: int, blocks: list[Block], A, B, c, a):
+    def __init__(self, n_w: int, blocks: list[Block], A, B, c, a, Q=None):
         self.n_w, self.blocks = int(n_w), list(blocks)
+        self.Q = sp.csr_matrix((n_w, n_w)) if Q is None else sp.csr_matrix(Q)  # f += w.Q.w / 2
         self.offsets = np.cumsum([0] + [b.n_out * b.M for b in self.blocks])
         self.n_phi = int(self.offsets[-1])
         self.A, self.B = sp.csr_matrix(A), sp.csr_matrix(B)
@@ -104,12 +132,15 @@ class BlockNLP:
         Phi = self._mapped([b.fn for b in self.blocks], W)
         Phi = Phi[0] if Phi else ca.MX(0, 1)
         f = ca.dot(ca.DM(self.a), W) + ca.dot(ca.DM(self.c), Phi)
+        if self.Q.nnz:
+            f = f + 0.5 * ca.bilin(_dm(self.Q), W, W)
         g = ca.mtimes(_dm(self.A), W) + ca.mtimes(_dm(self.B), Phi)
         return f, g
 
     # -- derivative structure ------------------------------------------------------------
-    def _block_derivatives(self):
-        """Per block: value+Jacobian function, Hessian function, and their local patterns."""
+    def _block_derivatives(self, compile: bool = False):
+        """Per block: value+Jacobian function, Hessian function, and their local patterns
+        (the functions compiled to C when ``compile``)."""
         out = []
         for b in self.blocks:
             p = ca.SX.sym("p", b.fn.size1_in(0))
@@ -120,6 +151,11 @@ class BlockNLP:
             H = ca.triu(ca.hessian(ca.dot(w, y), v)[0])
             fj = ca.Function(f"{b.name}_jac", [p, v], [y, ca.vertcat(*J.nonzeros()) if J.nnz() else ca.SX(0, 1)])
             fh = ca.Function(f"{b.name}_hess", [p, v, w], [ca.vertcat(*H.nonzeros()) if H.nnz() else ca.SX(0, 1)])
+            if compile:
+                try:
+                    fj, fh = compiled(fj), compiled(fh)
+                except (OSError, subprocess.CalledProcessError):  # no C compiler: evaluate as SX
+                    pass
             out.append((fj, J.sparsity().get_triplet(), fh, H.sparsity().get_triplet()))
         return out
 
@@ -155,6 +191,23 @@ class BlockNLP:
         pattern = ca.Sparsity(self.ng, self.n_w, colind.tolist(), rows.tolist())
         return pattern, a_nz, Q
 
+    def _gradient_map(self, local):
+        """``Qg`` with ``J_Phi.T c = Qg @ sources`` (the objective's share of the blocks)."""
+        rows, cols, vals, n_src = [], [], [], 0
+        for k, (b, (_, (r, c), _, _)) in enumerate(zip(self.blocks, local)):
+            r, c = np.asarray(r, int), np.asarray(c, int)
+            m = np.arange(b.M)
+            phi = (self.offsets[k] + m[:, None] * b.n_out + r[None, :]).ravel()
+            rows.append(b.index[c[:, None], m[None, :]].T.ravel())
+            cols.append(n_src + np.arange(b.M * len(r)))
+            vals.append(self.c[phi])
+            n_src += b.M * len(r)
+        if not rows:
+            return sp.csr_matrix((self.n_w, 0))
+        rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+        keep = vals != 0
+        return sp.csr_matrix((vals[keep], (rows[keep], cols[keep])), shape=(self.n_w, n_src))
+
     def _hessian_pattern(self, local):
         """Pattern of the upper triangle of hess L (CSC) and Q with ``nz = Q @ sources``."""
         keys, srcs, n_src = [], [], 0
@@ -165,23 +218,28 @@ class BlockNLP:
             keys.append(hi.astype(np.int64) * self.n_w + lo)
             srcs.append(n_src + np.arange(b.M * len(r)))
             n_src += b.M * len(r)
+        Qu = sp.triu(self.Q).tocoo()
+        keys.append(Qu.col.astype(np.int64) * self.n_w + Qu.row)
         keys = np.concatenate(keys) if keys else np.zeros(0, np.int64)
         srcs = np.concatenate(srcs) if srcs else np.zeros(0, int)
         uniq, inv = np.unique(keys, return_inverse=True)
-        Q = sp.csr_matrix((np.ones(len(keys)), (inv, srcs)), shape=(len(uniq), n_src))
+        n_blocks = len(srcs)
+        Q = sp.csr_matrix((np.ones(n_blocks), (inv[:n_blocks], srcs)), shape=(len(uniq), n_src))
+        q_nz = np.bincount(inv[n_blocks:], weights=Qu.data, minlength=len(uniq))
         cols, rows = uniq // self.n_w, uniq % self.n_w
         colind = np.searchsorted(cols, np.arange(self.n_w + 1))
-        return ca.Sparsity(self.n_w, self.n_w, colind.tolist(), rows.tolist()), Q
+        return ca.Sparsity(self.n_w, self.n_w, colind.tolist(), rows.tolist()), Q, q_nz
 
-    def functions(self, structured: bool = True) -> tuple[dict, dict]:
+    def functions(self, structured: bool = True, compile: bool = False) -> tuple[dict, dict]:
         """``(nlp, options)`` for ``casadi.nlpsol``: the NLP as MX, and (``structured``) the
-        ``jac_g`` and ``hess_lag`` functions assembled from the blocks' derivatives."""
+        ``jac_g`` and ``hess_lag`` functions assembled from the blocks' derivatives (those
+        compiled to C with ``compile``, see :func:`compiled`)."""
         W = ca.MX.sym("w", self.n_w)
         f, g = self.expressions(W)
         nlp = {"x": W, "f": f, "g": g}
         if not structured:
             return nlp, {}
-        local = self._block_derivatives()
+        local = self._block_derivatives(compile)
         P = ca.MX.sym("p", 0)
         # Jacobian of the constraints
         pattern, a_nz, Q = self._jacobian_pattern(local)
@@ -191,15 +249,28 @@ class BlockNLP:
         J_nz = ca.DM(a_nz) + ca.mtimes(_dm(Q), src) if Q.shape[1] else ca.DM(a_nz)
         jac_g = ca.Function("nlp_jac_g", [W, P], [g_val, ca.sparsity_cast(J_nz, pattern)],
                             ["x", "p"], ["g", "jac_g_x"])
+        # gradient of the objective: a + Q w + J_Phi.T c, from the same block Jacobians
+        f_val = ca.dot(ca.DM(self.a), W) + ca.dot(ca.DM(self.c), Phi)
+        grad = ca.DM(self.a) + (ca.mtimes(_dm(self.Q), W) if self.Q.nnz else 0)
+        if self.Q.nnz:
+            f_val = f_val + 0.5 * ca.bilin(_dm(self.Q), W, W)
+        Qg = self._gradient_map(local)
+        if Qg.nnz:
+            grad = grad + ca.mtimes(_dm(Qg), src)
+        grad_f = ca.Function("nlp_grad_f", [W, P], [f_val, grad], ["x", "p"], ["f", "grad_f_x"])
         # Hessian of the Lagrangian (upper triangle)
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.ng)
         omega = lam_f * ca.DM(self.c) + ca.mtimes(_dm(self.B.T), lam_g)
         omegas = [ca.reshape(omega[int(self.offsets[k]):int(self.offsets[k + 1])], b.n_out, b.M)
                   for k, b in enumerate(self.blocks)]
-        h_pattern, QH = self._hessian_pattern(local)
+        h_pattern, QH, q_nz = self._hessian_pattern(local)
         res = self._mapped([fh for *_, fh, _ in local], W, omegas)
-        H_nz = ca.mtimes(_dm(QH), res[0]) if QH.shape[1] else ca.MX(0, 1)
-        hess = ca.Function("nlp_hess_l", [W, P, lam_f, lam_g],
-                           [ca.sparsity_cast(H_nz, h_pattern) if QH.shape[1] else ca.MX(h_pattern)],
+        H_nz = ca.mtimes(_dm(QH), res[0]) if QH.shape[1] else ca.MX.zeros(h_pattern.nnz())
+        if self.Q.nnz:
+            H_nz = H_nz + lam_f * ca.DM(q_nz)
+        hess = ca.Function("nlp_hess_l", [W, P, lam_f, lam_g], [ca.sparsity_cast(H_nz, h_pattern)],
                            ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
-        return nlp, {"jac_g": jac_g, "hess_lag": hess}
+        derivs = {"jac_g": jac_g, "hess_lag": hess}
+        if compile:  # from the compiled block Jacobians; else CasADi's reverse mode of the map is cheaper
+            derivs["grad_f"] = grad_f
+        return nlp, derivs

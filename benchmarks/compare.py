@@ -1,0 +1,613 @@
+"""Cross-tool speed benchmark: phocp against MuJoCo (RK4) and Pinocchio + scipy (DOP853).
+
+The same models (``benchmarks/models.py``: base_flapping, base_flapping with one wing 90
+degrees behind, and flexible wings of N = 1 ... 64 passive sections per side) are built in
+the three tools, checked to agree with phocp over 1.75 s, then timed simulating 20 s
+(zero gravity, free-flying body, output every 0.01 s) at two error targets, 1e-6 and 1e-9.
+
+The error of a run is the worst of
+  - the energy balance ``max |E(t) - E(0) - W(t)|`` over the peak kinetic energy
+    (E kinetic + spring potential, W the work of the drives and dampers), and
+  - the momentum drift ``max |P(t) - P(0)|`` of the tree's total world momentum over the
+    momentum the wings exchange with the body (``max |P_body|``),
+both on the output grid; peak kinetic energy and exchanged momentum are taken from one
+reference run per model, so every tool is measured against the same scales.
+
+For each tool a small search over its accuracy setting (phocp: rtol with atol = rtol*1e-4,
+method cvodes or idas; Pinocchio/scipy: rtol, atol = rtol*1e-4; MuJoCo: the RK4 timestep)
+finds the cheapest setting whose error is below each target; a target no setting reaches
+within the time cap is recorded with the best error reached. The chosen settings are then
+timed: median of ``--repeat`` runs, interleaved (tool by tool within each repeat). Setup
+(phocp's assemble and first-call build, MuJoCo's compile, Pinocchio's model) is reported
+separately. Search runs go in a forked child with a hard timeout (``--max-run-s``).
+
+    python benchmarks/compare.py            # the full benchmark (about 15 min on 2 cores)
+    python benchmarks/compare.py --quick    # 2 s horizon, 1 repeat, N <= 2 (under a minute)
+
+Writes results/benchmarks/summary.json, table.md, accuracy_vs_time.png, time_vs_n.png.
+"""
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")   # one thread per tool: the machine is shared and small
+
+import argparse
+import json
+import multiprocessing as mp
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+import models  # noqa: E402
+import runners  # noqa: E402
+
+TARGETS = (1e-6, 1e-9)
+TOOLS = ("phocp", "mujoco", "pinocchio")
+T_CHECK = 1.75          # agreement horizon: wings at full stroke
+AGREE_TOL = 1e-5        # body poses (entries of H) must agree to this before timing
+RTOLS = [10 ** (-e / 2) for e in range(8, 27)]             # 1e-4 ... 1e-13
+TIMESTEPS = [0.01 / 2 ** k for k in range(0, 9)]            # 1e-2 ... 3.9e-5
+
+
+def log(msg: str = "") -> None:
+    print(msg, flush=True)
+
+
+# ---------------------------------------------------------------------------------------
+# one run, optionally in a forked child with a timeout
+# ---------------------------------------------------------------------------------------
+def _execute(sim, setting: dict, t_final: float, finish: bool = True) -> runners.Run:
+    if sim.tool == "phocp":
+        r = sim.run(setting["rtol"], setting["method"], t_final=t_final)
+    elif sim.tool == "mujoco":
+        r = sim.run(setting["timestep"], t_final=t_final)
+    else:
+        r = sim.run(setting["rtol"], t_final=t_final)
+    return sim.finish(r) if finish else r
+
+
+def _child(conn, sim, setting, t_final):
+    try:
+        conn.send(_execute(sim, setting, t_final))
+    except BaseException as exc:  # report, never hang the parent
+        conn.send(exc)
+    finally:
+        conn.close()
+
+
+def run_limited(sim, setting: dict, t_final: float, timeout: float) -> runners.Run:
+    """The run in a forked child (so the assembled model is shared), killed after timeout."""
+    ctx = mp.get_context("fork")
+    parent, child = ctx.Pipe(duplex=False)
+    p = ctx.Process(target=_child, args=(child, sim, setting, t_final), daemon=True)
+    p.start()
+    child.close()
+    t0 = time.perf_counter()
+    got = None
+    if parent.poll(timeout):
+        try:
+            got = parent.recv()
+        except EOFError:
+            got = RuntimeError("the run's process died")
+    p.join(1.0)
+    if p.is_alive():
+        p.kill()
+        p.join()
+    parent.close()
+    if got is None:
+        return runners.Run(sim.tool, sim.spec.name, dict(setting), time.perf_counter() - t0,
+                           np.zeros(0), ok=False, message=f"timeout after {timeout:g} s")
+    if isinstance(got, BaseException):
+        return runners.Run(sim.tool, sim.spec.name, dict(setting), time.perf_counter() - t0,
+                           np.zeros(0), ok=False, message=f"{type(got).__name__}: {got}")
+    return got
+
+
+# ---------------------------------------------------------------------------------------
+# per model: agreement, scales, search, timing
+# ---------------------------------------------------------------------------------------
+def phocp_methods(sim) -> list[str]:
+    """The phocp methods searched: CVODES (Adams on the explicit form) and IDAS (the DAE).
+    "auto" is one of the two, so it is not searched apart (each row records the method)."""
+    return ["cvodes", "idas"]
+
+
+def agreement(sims: dict, args) -> dict:
+    """Every tool against phocp over T_CHECK: body pose over time, every body's pose at the
+    end, energy, work and momentum (scaled by the reference's peaks)."""
+    ph_sim = sims["phocp"]
+    ref = None
+    tried = []
+    for method, rtol in [("cvodes", 1e-10), ("idas", 1e-10), ("idas", 1e-9), ("idas", 1e-8),
+                         ("idas", 1e-7), ("idas", 1e-6)]:
+        if method not in phocp_methods(ph_sim):
+            continue
+        r = run_limited(ph_sim, {"method": method, "rtol": rtol}, T_CHECK, args.max_run_s * 2)
+        tried.append(f"{method} rtol={rtol:g}: {'ok' if r.ok else r.message}")
+        if r.ok:
+            ref = r
+            break
+    out = {"t_check": T_CHECK, "phocp_reference": ref.setting if ref else None,
+           "phocp_tried": tried, "tools": {}}
+    if ref is None:
+        return out
+    peak_k = float(np.max(ref.K))
+    scale_p = float(np.max(np.abs(ref.P_body)))
+    out["body_moved"] = float(np.max(np.abs(ref.H_body - ref.H_body[0])))
+    for tool, setting in (("mujoco", {"timestep": 5e-4}), ("pinocchio", {"rtol": 1e-8})):
+        r = run_limited(sims[tool], setting, T_CHECK, args.max_run_s * 2)
+        if not r.ok:
+            out["tools"][tool] = {"ok": False, "message": f"agreement run did not finish: {r.message}"}
+            continue
+        d = {"setting": setting,
+             "body_pose": float(np.max(np.abs(r.H_body - ref.H_body))),
+             "all_poses_end": float(max(np.max(np.abs(r.H_final[b] - ref.H_final[b]))
+                                        for b in ref.H_final)),
+             "energy": float(np.max(np.abs(r.E - ref.E)) / peak_k),
+             "work": float(np.max(np.abs(r.W - ref.W)) / peak_k),
+             "momentum": float(np.max(np.abs(r.P - ref.P)) / scale_p)}
+        d["ok"] = d["body_pose"] <= AGREE_TOL and d["all_poses_end"] <= AGREE_TOL
+        out["tools"][tool] = d
+    return out
+
+
+def settings_for(tool: str, sim, args) -> list[dict]:
+    if tool == "phocp":
+        return [{"method": m, "rtol": r} for m in phocp_methods(sim) for r in args.rtols]
+    if tool == "pinocchio":
+        return [{"rtol": r} for r in args.rtols]
+    return [{"timestep": h} for h in args.timesteps]
+
+
+def _default_index(tool: str, group: list[dict], target: float) -> int:
+    """First guess of the setting that reaches the target (phocp's error runs at about 30x
+    rtol, DOP853's at about 3x; RK4's error goes as h^4, about 1e-5 at h = 10 ms)."""
+    if tool == "mujoco":
+        k = int(np.ceil(np.log2((1e-5 / target) ** 0.25)))
+    else:
+        want = target / (30.0 if tool == "phocp" else 3.0)
+        k = int(np.argmin([abs(np.log(s["rtol"] / want)) for s in group]))
+    return int(np.clip(k, 0, len(group) - 1))
+
+
+def search(tool: str, sim, scales, args) -> list[dict]:
+    """For each setting group (phocp: per method) and target, the loosest setting whose
+    error is under the target. ``args.sweep``: every setting from the loosest until the
+    tightest target is met (for the accuracy-vs-time curves); otherwise a walk from a guess
+    (the previous model's answer, or :func:`_default_index`): looser while the target is
+    met, tighter until it is. A run that fails twice in a row, times out, or takes over half
+    the cap ends the walk towards tighter settings."""
+    groups = {}
+    for st in settings_for(tool, sim, args):
+        groups.setdefault(st.get("method", tool), []).append(st)
+    points = []
+    for gname, group in groups.items():
+        why = args.skip.get(sim.spec.name, {}).get((tool, gname))
+        if why:
+            log(f"    {tool:9s} {gname}: skipped ({why})")
+            points.append({"setting": dict(group[0]), "wall_s": None, "ok": False,
+                           "message": f"skipped: {why}", "energy": None, "momentum": None,
+                           "error": None, "skipped": True, "group": gname})
+            continue
+        single = args.single.get(sim.spec.name, {}).get((tool, gname))
+        cache, state = {}, {"blocked": len(group), "fails": 0}
+        timeout = args.max_run_s * (3 if single else 1)
+
+        def run(i):
+            if i in cache:
+                return cache[i]
+            st = group[i]
+            r = run_limited(sim, st, args.t_final, timeout)
+            e = r.errors(*scales) if r.ok else {"energy": None, "momentum": None, "error": None}
+            pt = {"setting": {**st, **{k: v for k, v in r.setting.items() if k not in st}},
+                  "wall_s": r.wall_s, "ok": r.ok, "message": r.message, "group": gname,
+                  "index": i, **e}
+            cache[i] = pt
+            points.append(pt)
+            err = "-" if not r.ok else f"{e['error']:.1e}"
+            log(f"    {tool:9s} {_fmt_setting(st):24s} {r.wall_s:8.3f} s  error {err}"
+                + ("" if r.ok else f"  ({r.message[:70]})"))
+            if not r.ok and "timeout" in r.message:
+                state["blocked"] = -1      # every other setting of the group is as slow
+            elif r.ok and r.wall_s > args.max_run_s / 2:
+                state["blocked"] = min(state["blocked"], i + 1)
+            state["fails"] = 0 if r.ok else state["fails"] + 1
+            if state["fails"] >= 2:
+                state["blocked"] = min(state["blocked"], i + 1)
+            return pt
+
+        def meets(pt, target):
+            return pt["ok"] and pt["error"] < target
+
+        found = {}
+        if single:
+            log(f"    {tool:9s} {gname}: one run per target ({single})")
+            hint = args.hints.get((tool, gname), {})
+            for target in sorted(args.targets, reverse=True):
+                i = hint.get(target, _default_index(tool, group, target))
+                if state["blocked"] >= 0:
+                    run(min(i, len(group) - 1))
+        elif args.sweep:
+            for i in range(len(group)):
+                if i >= state["blocked"]:
+                    break
+                if meets(run(i), min(args.targets)):
+                    break
+        else:
+            hint = args.hints.get((tool, gname), {})
+            for target in sorted(args.targets, reverse=True):
+                i = hint.get(target, _default_index(tool, group, target))
+                i = max([i] + [found[t] for t in found if t > target])  # not looser than that
+                i = min(i, state["blocked"] - 1)
+                if i < 0:
+                    break
+                if meets(run(i), target):
+                    while i > 0 and state["blocked"] >= 0 and meets(run(i - 1), target):
+                        i -= 1
+                    found[target] = i
+                    continue
+                while i + 1 < state["blocked"]:
+                    i += 1
+                    if meets(run(i), target):
+                        found[target] = i
+                        break
+            args.hints[(tool, gname)] = found
+    return points
+
+
+def candidates(points: list[dict], target: float):
+    """Per setting group (phocp: per method), the loosest setting under the target; if none
+    anywhere: ([the most accurate point], False)."""
+    groups = {}
+    for p in points:
+        groups.setdefault(p["setting"].get("method", "-") if "rtol" in p["setting"] else "-",
+                          []).append(p)
+    good = []
+    for pts in groups.values():
+        under = [p for p in pts if p["ok"] and p["error"] < target]
+        if under:
+            good.append(min(under, key=lambda p: p["index"]))
+    if good:
+        return good, True
+    ok = [p for p in points if p["ok"]]
+    return ([min(ok, key=lambda p: p["error"])] if ok else []), False
+
+
+def _fmt_setting(s: dict) -> str:
+    if "timestep" in s:
+        return f"RK4 h={s['timestep']:.3g}"
+    m = s.get("method", "DOP853")
+    return f"{m} rtol={s['rtol']:.1e}"
+
+
+def bench_model(spec, args) -> dict:
+    log(f"\n== {spec.name}  ({spec.info.get('dof')} DOF"
+        + (f", chain frequencies {spec.info['chain_freq_hz'][0]:.3g}-"
+           f"{spec.info['chain_freq_hz'][1]:.3g} Hz" if "chain_freq_hz" in spec.info else "")
+        + ")")
+    sims = {t: runners.TOOLS[t](spec) for t in TOOLS if t in args.tools}
+    setup = {t: s.setup_s for t, s in sims.items()}
+    if "phocp" in sims:
+        for m in phocp_methods(sims["phocp"]):
+            setup[f"phocp_first_call_{m}"] = sims["phocp"].warm(m)
+    log("  setup (s): " + ", ".join(f"{k} {v:.3f}" for k, v in setup.items()))
+
+    agree = agreement(sims, args) if "phocp" in sims else {}
+    if agree:
+        log(f"  agreement over {T_CHECK} s vs phocp ({agree.get('phocp_reference')}):")
+        for tool, d in agree["tools"].items():
+            if d.get("ok") is None or "body_pose" not in d:
+                log(f"    {tool}: FAILED {d.get('message', '')}")
+            else:
+                log(f"    {tool}: body pose {d['body_pose']:.1e}, all poses {d['all_poses_end']:.1e}, "
+                    f"energy {d['energy']:.1e}, momentum {d['momentum']:.1e} -> "
+                    f"{'agrees' if d['ok'] else 'DISAGREES'}")
+
+    # scales: one fine MuJoCo run (RK4 at 2.5 ms: error ~1e-8, cheap at any N)
+    sc = run_limited(sims["mujoco"], {"timestep": 0.0025}, args.t_final, args.max_run_s * 2)
+    scales = (float(np.max(sc.K)), float(np.max(np.abs(sc.P_body))))
+    log(f"  scales: peak kinetic energy {scales[0]:.4g} J, exchanged momentum {scales[1]:.4g}")
+
+    searched, chosen = {}, {}
+    for tool, sim in sims.items():
+        if tool != "phocp" and agree and not agree["tools"].get(tool, {}).get("ok", False):
+            log(f"  {tool}: not timed (agreement with phocp not shown: "
+                f"{agree['tools'].get(tool, {}).get('message', 'disagrees')})")
+            searched[tool] = [{"setting": {}, "wall_s": None, "ok": False, "skipped": True,
+                               "message": "not timed: agreement with phocp not shown",
+                               "energy": None, "momentum": None, "error": None}]
+            continue
+        args.sweep = spec.name.startswith("base_flapping")
+        searched[tool] = search(tool, sim, scales, args)
+        for target in args.targets:
+            chosen[tool, target] = candidates(searched[tool], target)
+
+    # timing: interleaved repeats of every candidate setting (phocp: one per method; the
+    # faster median is reported)
+    unique, est = {}, {}
+    for (tool, target), (pts, _) in chosen.items():
+        for pt in pts:
+            key = (tool, json.dumps(pt["setting"], sort_keys=True))
+            unique.setdefault(key, pt)
+            est[key] = pt["wall_s"]
+    # a run longer than the cell budget is not repeated: its search run is its timing
+    reps = {key: 0 if est[key] > args.cell_budget_s else
+            max(1, min(args.repeat, int(args.cell_budget_s // max(est[key], 1e-9))))
+            for key in unique}
+    walls = {key: [] if reps[key] else [est[key]] for key in unique}
+    for rep in range(max(reps.values(), default=0)):
+        for key in unique:
+            if rep < reps[key]:
+                walls[key].append(_execute(sims[key[0]], json.loads(key[1]), args.t_final,
+                                              finish=False).wall_s)
+    rows = []
+    for tool in sims:
+        for target in args.targets:
+            pts, reached = chosen.get((tool, target), ([], False))
+            row = {"model": spec.name, "tool": tool, "error_target": target,
+                   "error_reached": None, "wall_s": None, "setting": None, "reached": False}
+            timed = [(float(np.median(walls[k])), walls[k], p) for p in pts
+                     for k in [(tool, json.dumps(p["setting"], sort_keys=True))]]
+            if timed:
+                wall, w, point = min(timed, key=lambda x: x[0])
+                row.update(error_reached=point["error"], energy_error=point["energy"],
+                           momentum_error=point["momentum"], setting=point["setting"],
+                           reached=reached, wall_s=wall, wall_s_all=w, n_runs=len(w))
+                if not reps[(tool, json.dumps(point["setting"], sort_keys=True))]:
+                    row["timing"] = "one run (the search run): longer than the repeat budget"
+                if len(timed) > 1:
+                    row["other_candidates"] = [{"setting": p["setting"], "wall_s": wl,
+                                                "error": p["error"]}
+                                               for wl, _, p in timed if p is not point]
+                if not reached:
+                    row["note"] = "target not reached within the search (best error shown)"
+            else:
+                skipped = [p["message"] for p in searched.get(tool, []) if p.get("skipped")]
+                row["note"] = "; ".join(skipped) or "no successful run"
+            rows.append(row)
+    for target in args.targets:
+        line = f"  target {target:.0e}:"
+        for row in rows:
+            if row["error_target"] == target:
+                w = "-" if row["wall_s"] is None else f"{row['wall_s'] * 1e3:.1f} ms"
+                e = "-" if row["error_reached"] is None else f"{row['error_reached']:.1e}"
+                line += f"  {row['tool']} {w} ({e}{'' if row['reached'] else ', MISSED'})"
+        log(line)
+    return {"spec": spec, "rows": rows, "setup_s": setup, "agreement": agree,
+            "scales": {"peak_kinetic_J": scales[0], "exchanged_momentum": scales[1]},
+            "search": searched}
+
+
+# ---------------------------------------------------------------------------------------
+# budget: skip what the previous N showed to be out of reach
+# ---------------------------------------------------------------------------------------
+def update_skips(result: dict, next_name: str, args) -> None:
+    """Predict each (tool, method)'s cheapest run at the next N from this one's and the
+    growth since the previous N (at least 4x per doubling); skip it there when the prediction
+    passes the per-run cap (recorded in the rows' notes)."""
+    name = result["spec"].name
+    for tool, pts in result["search"].items():
+        for g in {p.get("group") for p in pts if p.get("group")}:
+            gp = [p for p in pts if p.get("group") == g]
+            if any(p.get("skipped") for p in gp):
+                args.skip.setdefault(next_name, {})[(tool, g)] = args.skip[name][(tool, g)]
+                continue
+            done = [p["wall_s"] for p in gp if p["ok"]]
+            cheapest = min(done) if done else max(p["wall_s"] for p in gp)
+            hist = args.history.setdefault((tool, g), [])
+            hist.append(cheapest)
+            growth = max(4.0, hist[-1] / hist[-2]) if len(hist) > 1 else 4.0
+            if args.max_run_s < cheapest * growth <= 3 * args.max_run_s:
+                args.single.setdefault(next_name, {})[(tool, g)] = (
+                    f"its cheapest run at {name} took {cheapest:.1f} s, predicted "
+                    f"{cheapest * growth:.0f} s here: over the {args.max_run_s:g} s cap, so no search")
+            elif cheapest * growth > args.max_run_s:
+                args.skip.setdefault(next_name, {})[(tool, g)] = (
+                    f"over budget: its cheapest run at {name} took {cheapest:.1f} s, "
+                    f"predicted {cheapest * growth:.0f} s here (cap {args.max_run_s:g} s per run)")
+
+
+# ---------------------------------------------------------------------------------------
+# outputs
+# ---------------------------------------------------------------------------------------
+def _cell(row) -> str:
+    if row is None or row["wall_s"] is None:
+        return "-"
+    miss = "" if row["reached"] else " **missed**"
+    return f"{row['wall_s'] * 1e3:.1f} ms ({row['error_reached']:.0e}, {_fmt_setting(row['setting'])}){miss}"
+
+
+def table(results: list[dict], args) -> str:
+    lines = [f"Wall time to simulate {args.t_final:g} s (output every 0.01 s), median of up to "
+             f"{args.repeat} interleaved runs; in brackets the error reached and the setting. "
+             "Ratios: the other tool's time over phocp's (both reaching the target).", "",
+             "| model | target | phocp | MuJoCo (RK4) | Pinocchio + scipy (DOP853) | MuJoCo / phocp | Pinocchio / phocp |",
+             "|---|---|---|---|---|---|---|"]
+    for res in results:
+        by = {(r["tool"], r["error_target"]): r for r in res["rows"]}
+        for target in args.targets:
+            p, m, q = (by.get((t, target)) for t in TOOLS)
+
+            def ratio(o):
+                if not (o and p and o["wall_s"] and p["wall_s"] and o["reached"] and p["reached"]):
+                    return "-"
+                return f"{o['wall_s'] / p['wall_s']:.1f}x"
+            lines.append(f"| {res['spec'].name} | {target:.0e} | {_cell(p)} | {_cell(m)} | "
+                         f"{_cell(q)} | {ratio(m)} | {ratio(q)} |")
+    lines += ["", "Setup, not in the times above (s): "]
+    lines += ["", "| model | phocp assemble | phocp first call | MuJoCo compile | Pinocchio build |",
+              "|---|---|---|---|---|"]
+    for res in results:
+        s = res["setup_s"]
+        first = ", ".join(f"{k.rsplit('_', 1)[1]} {v:.3f}" for k, v in s.items()
+                          if k.startswith("phocp_first_call"))
+        lines.append(f"| {res['spec'].name} | {s.get('phocp', float('nan')):.3f} | {first} | "
+                     f"{s.get('mujoco', float('nan')):.4f} | {s.get('pinocchio', float('nan')):.4f} |")
+    return "\n".join(lines) + "\n"
+
+
+COLORS = {"phocp": "tab:blue", "mujoco": "tab:orange", "pinocchio": "tab:green"}
+
+
+def plots(results: list[dict], args, out: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullFormatter
+    flex = [r for r in results if r["spec"].name.startswith("flex_")]
+    panels = [r for r in results if not r["spec"].name.startswith("flex_")]
+    if flex:
+        panels += [flex[len(flex) // 2]] if len(flex) > 2 else []
+        panels += [flex[-1]]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.8), squeeze=False)
+    for ax, res in zip(axes[0], panels):
+        for tool, pts in res["search"].items():
+            pts = [p for p in pts if p["ok"]]
+            groups = {}
+            for p in pts:
+                groups.setdefault(p["setting"].get("method", tool) if tool == "phocp" else tool,
+                                  []).append(p)
+            for g, gp in groups.items():
+                gp = sorted(gp, key=lambda p: p.get("index", 0))
+                style = "--" if g == "idas" else "-"
+                label = f"phocp {g}" if tool == "phocp" else tool
+                ax.loglog([p["wall_s"] for p in gp], [max(p["error"], 1e-16) for p in gp],
+                          style, marker="o", ms=3, color=COLORS[tool], label=label, alpha=0.8)
+        for row in res["rows"]:
+            if row["wall_s"] is not None:
+                ax.loglog(row["wall_s"], max(row["error_reached"], 1e-16), "*", ms=12,
+                          color=COLORS[row["tool"]], mec="k")
+        for t in args.targets:
+            ax.axhline(t, color="grey", lw=0.8, ls=":")
+        ax.set_title(res["spec"].name, fontsize=10)
+        ax.set_xlabel("wall time [s]")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].set_ylabel("error (energy balance, momentum drift)")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"Accuracy vs wall time, {args.t_final:g} s simulated (stars: timed medians)",
+                 fontsize=11)
+    fig.tight_layout()
+    fig.savefig(out / "accuracy_vs_time.png", dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    for tool in TOOLS:
+        for target, ls in zip(args.targets, ("-", "--")):
+            ns, ws, hollow = [], [], []
+            for res in flex:
+                row = next((r for r in res["rows"] if r["tool"] == tool
+                            and r["error_target"] == target), None)
+                if row and row["wall_s"] is not None:
+                    ns.append(res["spec"].info["N"])
+                    ws.append(row["wall_s"])
+                    hollow.append(not row["reached"])
+            if ns:
+                ax.loglog(ns, ws, ls, color=COLORS[tool], label=f"{tool} {target:.0e}")
+                for n, w, h in zip(ns, ws, hollow):
+                    ax.loglog(n, w, "o", color=COLORS[tool], mfc="white" if h else COLORS[tool])
+    if flex:
+        ns = np.array([r["spec"].info["N"] for r in flex], float)
+        ref = next((r["wall_s"] for r in flex[0]["rows"] if r["wall_s"]), None)
+        if ref:
+            ax.loglog(ns, ref * ns / ns[0], ":", color="grey", label="slope 1 (linear in N)")
+    if flex:
+        ax.set_xticks([r["spec"].info["N"] for r in flex])
+        ax.set_xticklabels([str(r["spec"].info["N"]) for r in flex])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("passive sections per side N")
+    ax.set_ylabel(f"wall time for {args.t_final:g} s [s]")
+    ax.set_title("Flexible wings: wall time vs N (hollow: target missed, best shown)",
+                 fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out / "time_vs_n.png", dpi=120)
+    plt.close(fig)
+
+
+def _jsonable(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def main(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--quick", action="store_true", help="2 s horizon, 1 repeat, N in (1, 2)")
+    p.add_argument("--repeat", type=int, default=None, help="timed runs per cell (default 5)")
+    p.add_argument("--ns", type=int, nargs="*", default=None, help="flexible-wing N values")
+    p.add_argument("--max-run-s", type=float, default=None, help="time cap of one search run")
+    p.add_argument("--tools", nargs="*", default=list(TOOLS))
+    p.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    args = p.parse_args(argv)
+    quick = args.quick
+    args.t_final = 2.0 if quick else runners.T_FINAL
+    args.repeat = args.repeat or (1 if quick else 5)
+    args.ns = args.ns if args.ns is not None else ([1, 2] if quick else [1, 2, 4, 8, 16, 32, 64])
+    args.max_run_s = args.max_run_s or (5.0 if quick else 40.0)
+    args.cell_budget_s = 3.0 if quick else 15.0     # timing: about this many seconds per cell
+    args.targets = TARGETS
+    args.rtols = RTOLS[::2] if quick else RTOLS
+    args.timesteps = TIMESTEPS[:6] if quick else TIMESTEPS
+    args.skip, args.single, args.history, args.hints = {}, {}, {}, {}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    import mujoco
+    import pinocchio
+    import casadi
+    import scipy
+    import phocp
+    versions = {"phocp": phocp.__version__, "casadi": casadi.__version__,
+                "mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__,
+                "scipy": scipy.__version__, "numpy": np.__version__,
+                "python": platform.python_version()}
+    log(f"cross-tool benchmark: {args.t_final:g} s simulated, targets {args.targets}, "
+        f"repeat {args.repeat}, N {args.ns}; {versions}")
+    t_start = time.perf_counter()
+    specs = [models.base_flapping(), models.base_flapping(-np.pi / 2, "base_flapping_roll")] + \
+        [models.flexible(n) for n in args.ns]
+    results = []
+    for k, spec in enumerate(specs):
+        res = bench_model(spec, args)
+        results.append(res)
+        if k + 1 < len(specs) and spec.name.startswith("flex_"):
+            update_skips(res, specs[k + 1].name, args)
+        log(f"  [{time.perf_counter() - t_start:.0f} s elapsed]")
+
+    rows = [r for res in results for r in res["rows"]]
+    summary = {
+        "description": "wall time to simulate the models at an error target; error = max(energy "
+                       "balance / peak kinetic energy, momentum drift / exchanged momentum)",
+        "t_final": args.t_final, "dt": runners.DT, "targets": list(args.targets),
+        "repeat": args.repeat, "quick": quick, "machine": {"cpus": os.cpu_count(),
+                                                          "platform": platform.platform()},
+        "versions": versions, "rows": rows,
+        "models": {res["spec"].name: {"info": res["spec"].info, "setup_s": res["setup_s"],
+                                      "agreement": res["agreement"], "scales": res["scales"],
+                                      "search": res["search"]} for res in results},
+        "total_s": time.perf_counter() - t_start}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=_jsonable))
+    tab = table(results, args)
+    (out / "table.md").write_text(tab)
+    plots(results, args, out)
+    log("\n" + tab)
+    log(f"wrote {out}/summary.json, table.md, accuracy_vs_time.png, time_vs_n.png "
+        f"in {time.perf_counter() - t_start:.0f} s")
+    return summary
+
+
+if __name__ == "__main__":
+    main()

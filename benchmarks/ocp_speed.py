@@ -1,0 +1,127 @@
+"""Time to solve bat_turn (the least-work 10 deg turn per wingbeat) at its default N and degree.
+
+Four ways to give IPOPT the same NLP (same variables, scaling, bounds and initial guess):
+
+- ``compiled``: phocp's default for the problem scripts: the exact Jacobian, Hessian and
+  gradient assembled from per-point derivative blocks (``phocp.ocp.nlp``) compiled to C
+  (once per machine; the first run's compile time is reported apart);
+- ``structured``: the same blocks evaluated as SX functions with ``Function.map``;
+- ``mapped-AD``: the same mapped NLP graph, CasADi differentiating it itself
+  (``Ipopt(structured=False)``);
+- ``plain``: one call of the collocation-point function per point in an MX graph, CasADi's
+  derivatives of that: what a plain Opti transcription builds.
+
+Each is run ``--repeat`` times (median reported), interleaved, with BLAS and OpenMP held to
+one thread (the machine is shared: CPU seconds are reported beside wall seconds). The
+transcription's build time (assembly, probe, NLP functions) is reported apart from
+IPOPT's own time, and IPOPT's time is split into function evaluations and the rest
+(its linear algebra).
+
+    python benchmarks/ocp_speed.py [--repeat 3] [--out results/benchmarks/ocp_speed.json]
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "problems"))
+
+import _bat  # noqa: E402
+import bat_turn  # noqa: E402
+
+from phocp import ocp  # noqa: E402
+from phocp.ocp.solution import initial_guess  # noqa: E402
+
+
+def plain_solver(tr):
+    """nlpsol on the same NLP written as one point-function call per collocation point."""
+    nlp = tr.nlp
+    W = ca.MX.sym("w", nlp.n_w)
+    parts = []
+    for b in nlp.blocks:
+        for m in range(b.M):
+            parts.append(b.fn(ca.DM(b.params[:, m]), W[b.index[:, m].tolist()]))
+    Phi = ca.vertcat(*parts)
+    from phocp.ocp.nlp import _dm
+    f = ca.dot(ca.DM(nlp.a), W) + ca.dot(ca.DM(nlp.c), Phi)
+    if nlp.Q.nnz:
+        f = f + 0.5 * ca.bilin(_dm(nlp.Q), W, W)
+    g = ca.mtimes(_dm(nlp.A), W) + ca.mtimes(_dm(nlp.B), Phi)
+    return ca.nlpsol("plain", "ipopt", {"x": W, "f": f, "g": g}, tr.settings.casadi_options())
+
+
+def run(variant: str, method, guess) -> dict:
+    c0, t0 = time.process_time(), time.perf_counter()
+    _, problem = bat_turn.build()
+    tr = problem.transcribe(method, ocp.Ipopt(structured=variant in ("structured", "compiled"),
+                                              compiled=variant == "compiled"))
+    solver = plain_solver(tr) if variant == "plain" else tr.solver
+    build_wall, build_cpu = time.perf_counter() - t0, time.process_time() - c0
+    w0 = initial_guess(tr, guess)[0] / tr.scale
+    c1, t1 = time.process_time(), time.perf_counter()
+    r = solver(x0=w0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+    solve_wall, solve_cpu = time.perf_counter() - t1, time.process_time() - c1
+    st = solver.stats()
+    evals = sum(v for k, v in st.items() if k.startswith("t_proc_nlp") and isinstance(v, float))
+    return {"variant": variant, "status": st["return_status"], "iterations": int(st["iter_count"]),
+            "objective": float(r["f"]) * tr.objective_scale,
+            "build_wall_s": build_wall, "build_cpu_s": build_cpu,
+            "solve_wall_s": solve_wall, "solve_cpu_s": solve_cpu,
+            "function_evaluations_cpu_s": evals, "ipopt_internal_cpu_s": solve_cpu - evals,
+            "per_call_ms": {k[len("t_proc_nlp_"):]: 1e3 * st[k] / max(st.get("n_call_nlp_" + k[len("t_proc_nlp_"):], 1), 1)
+                            for k in st if k.startswith("t_proc_nlp_") and isinstance(st[k], float)}}
+
+
+def main(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--variants", default="compiled,structured,mapped-AD,plain")
+    p.add_argument("--out", default=str(ROOT / "results" / "benchmarks" / "ocp_speed.json"))
+    args = p.parse_args(argv)
+    method = ocp.DirectCollocation(N=bat_turn.N, degree=bat_turn.DEGREE, scheme=bat_turn.SCHEME)
+    guess = _bat.hand_guess()
+    variants = args.variants.split(",")
+    first_compile = None
+    if "compiled" in variants:  # fill the compile cache (a fresh machine pays this once)
+        first_compile = run("compiled", method, guess)["build_wall_s"]
+    runs = {v: [] for v in variants}
+    for _ in range(args.repeat):
+        for v in variants:
+            runs[v].append(run(v, method, guess))
+    rows = []
+    for v, rs in runs.items():
+        row = {"variant": v, "status": rs[0]["status"], "iterations": rs[0]["iterations"],
+               "objective": rs[0]["objective"], "runs": rs}
+        for key in ("build_wall_s", "build_cpu_s", "solve_wall_s", "solve_cpu_s",
+                    "function_evaluations_cpu_s", "ipopt_internal_cpu_s"):
+            row[key + "_median"] = float(np.median([r[key] for r in rs]))
+        row["per_iteration_cpu_ms"] = 1e3 * row["solve_cpu_s_median"] / max(row["iterations"], 1)
+        rows.append(row)
+    out = {"problem": "bat_turn", "N": method.N, "degree": method.degree, "scheme": method.scheme,
+           "repeat": args.repeat, "first_build_with_compile_wall_s": first_compile, "threads": {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")},
+           "rows": rows}
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=1))
+    for r in rows:
+        print(f"{r['variant']:>10}: {r['status']}, {r['iterations']} iterations, objective {r['objective']:.6g}; "
+              f"build {r['build_wall_s_median']:.2f} s, IPOPT {r['solve_wall_s_median']:.2f} s wall / "
+              f"{r['solve_cpu_s_median']:.2f} s CPU (functions {r['function_evaluations_cpu_s_median']:.2f} s, "
+              f"linear algebra and the rest {r['ipopt_internal_cpu_s_median']:.2f} s), "
+              f"{r['per_iteration_cpu_ms']:.1f} ms/iteration")
+    return out
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,219 @@
+"""An optimal-control problem stated on a :class:`phocp.Model`, in the model's own names.
+
+    ocp = Problem(model, controls=["elbow_L", "wrist_L", "shoulder_L.rz"], horizon=0.4)
+    ocp.bounds("elbow_L", q=(-0.6, 0.2))                 # joint ranges and rate limits
+    ocp.periodic()                                       # the wing shape returns (q and qdot)
+    ocp.final(yaw=np.radians(10))                        # the parent's turn at the end
+    ocp.minimize(PositiveWork(), 1e-9 * Smoothness())    # a weighted sum of terms
+    sol = ocp.solve(DirectCollocation(N=40, degree=3))   # -> Solution (.result, .stats, .verify())
+
+What each piece means:
+
+- *controls*: joints (or single DOFs ``"joint.dof"`` of a multi-DOF joint) handed to the
+  optimiser; their q and qdot become states and their acceleration the control. Every
+  other joint keeps its drive (prescribed motions stay exact functions of time), and the
+  test bed is the model's.
+- *start*: the model's initial state: joint coordinates 0, handed-over joints at rest, the
+  parent at its pose with its twist (at rest unless the model gives one).
+- *horizon*: seconds, or :class:`FreeTime` for a minimum-time problem.
+- *bounds*: simple bounds on a coordinate's q, qdot (rate limit) and, for a control, qddot,
+  at every grid and collocation point. They must contain the start.
+- *periodic*: q and qdot of the named coordinates equal at both ends (default every
+  handed-over and passive coordinate). The parent's pose is never made periodic, and
+  prescribed coordinates are refused: their profile already decides their periodicity.
+- *final*: the parent's turn since the start about a free axis (``yaw``, ``roll``,
+  ``pitch``), its world ``position`` (a dict ``{"x": ...}``), its ``rotation`` (3x3), or
+  joint ``q``/``qdot`` values at the end.
+- *path*: ``fn(signals) -> expression`` bounded at every collocation point, where
+  ``signals`` reads the result's quantities by name (``signals.effort("elbow_L")``).
+- *minimize*: :class:`PositiveWork`, :class:`EffortSquared`, :class:`Smoothness`,
+  :class:`FinalTime`, each with a weight (``2.0 * EffortSquared()``); the objective is
+  their sum.
+
+Nothing is checked while the problem is written; :meth:`Problem.transcribe` reports every
+problem at once as a :class:`ProblemError`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..model import Model
+from .collocation import DirectCollocation
+
+__all__ = ["Problem", "ProblemError", "FreeTime", "Term", "PositiveWork", "EffortSquared",
+           "Smoothness", "FinalTime", "Statement", "Bound", "PathConstraint"]
+
+
+class ProblemError(ValueError):
+    """A problem that cannot be transcribed; ``problems`` lists every reason."""
+
+    def __init__(self, name: str, problems: list[str]):
+        self.problems = list(problems)
+        super().__init__(f"optimal-control problem on {name!r} has {len(problems)} problem(s):\n  - "
+                         + "\n  - ".join(self.problems))
+
+
+@dataclass(frozen=True)
+class FreeTime:
+    """A free horizon (minimum-time problems): initial ``guess`` and bounds, in seconds."""
+    guess: float
+    lower: float = 1e-3
+    upper: float = float("inf")
+
+
+# -- objective terms ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class Term:
+    """One weighted term of the objective; ``k * term`` scales its weight."""
+    weight: float = 1.0
+
+    def __mul__(self, k: float) -> "Term":
+        return replace(self, weight=self.weight * float(k))
+
+    __rmul__ = __mul__
+
+
+@dataclass(frozen=True)
+class PositiveWork(Term):
+    """Positive actuator work ``int sum_i max(0, tau_i qdot_i) dt`` over the actuated
+    coordinates (``joints``: labels, default every coordinate with a prescribed, handed-over
+    or effort drive). The max is exact, through slack variables: ``s_i >= 0`` and
+    ``s_i >= tau_i qdot_i`` at every collocation point, and ``int sum_i s_i`` is minimised,
+    so ``s_i = max(0, P_i)`` at the optimum while the NLP stays smooth. With ``smoothing``
+    (W) the max is replaced by ``(P + sqrt(P^2 + smoothing^2)) / 2`` instead (no slacks; it
+    over-counts by at most ``smoothing / 2`` per coordinate)."""
+    joints: tuple | None = None
+    smoothing: float | None = None
+
+
+@dataclass(frozen=True)
+class EffortSquared(Term):
+    """``int sum_i tau_i^2 dt`` over the actuated coordinates (``joints``, as PositiveWork)."""
+    joints: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Smoothness(Term):
+    """``int sum_i qddot_i^2 dt`` (``order=2``) or ``int sum_i (d qddot_i / dt)^2 dt``
+    (``order=3``, jerk: the derivative of the acceleration polynomials inside the intervals
+    plus their jumps between intervals, ``jump^2 / h``; a fixed horizon only) over the
+    controls (``joints``, default all of them)."""
+    joints: tuple | None = None
+    order: int = 2
+
+
+@dataclass(frozen=True)
+class FinalTime(Term):
+    """The horizon itself (with :class:`FreeTime`)."""
+
+
+# -- the recorded statement ----------------------------------------------------------------
+@dataclass(frozen=True)
+class Bound:
+    name: str
+    q: tuple | None = None
+    qdot: tuple | None = None
+    qddot: tuple | None = None
+
+
+@dataclass(frozen=True)
+class PathConstraint:
+    fn: Callable
+    lower: float | np.ndarray
+    upper: float | np.ndarray
+    label: str
+
+
+@dataclass(frozen=True)
+class Statement:
+    """Everything a :class:`Problem` records, frozen (what a transcription is made from)."""
+    model: Model
+    controls: tuple
+    horizon: float | FreeTime
+    bounds: tuple = ()
+    periodic: tuple | None = None
+    final: tuple = ()
+    paths: tuple = ()
+    objective: tuple = ()
+
+
+_FINAL_KEYS = ("yaw", "roll", "pitch", "position", "rotation", "q", "qdot")
+
+
+class Problem:
+    """An optimal-control problem on ``model`` (see the module docstring). The methods
+    record and return the problem, so calls chain; :meth:`statement` freezes what is
+    recorded, :meth:`transcribe` and :meth:`solve` never change it."""
+
+    def __init__(self, model: Model, controls: Sequence[str], horizon: float | FreeTime):
+        self.model = model
+        self.controls = tuple([controls] if isinstance(controls, str) else controls)
+        self.horizon = horizon
+        self._bounds: list[Bound] = []
+        self._periodic: tuple | None = None
+        self._final: dict = {}
+        self._paths: list[PathConstraint] = []
+        self._objective: tuple = ()
+
+    # -- statement -----------------------------------------------------------------------
+    def bounds(self, name: str, q=None, qdot=None, qddot=None) -> "Problem":
+        """Bounds ``(lower, upper)`` on the coordinate(s) of joint or DOF ``name``: angle (or
+        displacement) ``q``, rate ``qdot``, and for a control its acceleration ``qddot``."""
+        self._bounds.append(Bound(name, q, qdot, qddot))
+        return self
+
+    def periodic(self, *names: str) -> "Problem":
+        """q and qdot of the named coordinates (default: every handed-over and passive one)
+        equal at both ends of the horizon."""
+        self._periodic = tuple(names)
+        return self
+
+    def final(self, yaw: float | None = None, roll: float | None = None, pitch: float | None = None,
+              position: dict | None = None, rotation=None, q: dict | None = None,
+              qdot: dict | None = None) -> "Problem":
+        """Conditions at the end: the parent's turn since the start (rad) about a free axis,
+        its world position (``{"x": 0.1}``), its rotation matrix, or joint values
+        (``q={"elbow_L": 0.0}``)."""
+        given = {"yaw": yaw, "roll": roll, "pitch": pitch, "position": position,
+                 "rotation": rotation, "q": q, "qdot": qdot}
+        self._final.update({k: v for k, v in given.items() if v is not None})
+        return self
+
+    def path(self, fn: Callable, lower=-np.inf, upper=np.inf, label: str | None = None) -> "Problem":
+        """``lower <= fn(signals) <= upper`` at every collocation point; ``signals`` gives the
+        result's quantities by name (``signals.effort("elbow_L")``, ``signals.pose("body")``)."""
+        self._paths.append(PathConstraint(fn, lower, upper, label or f"path[{len(self._paths)}]"))
+        return self
+
+    def minimize(self, *terms: Term) -> "Problem":
+        """The objective: the sum of the weighted ``terms`` (replaces an earlier one)."""
+        self._objective = tuple(terms)
+        return self
+
+    def statement(self) -> Statement:
+        """What has been recorded, frozen."""
+        return Statement(self.model, self.controls, self.horizon, tuple(self._bounds),
+                         self._periodic, tuple(sorted(self._final.items(), key=lambda kv: _FINAL_KEYS.index(kv[0]))),
+                         tuple(self._paths), self._objective)
+
+    # -- verbs ---------------------------------------------------------------------------
+    def transcribe(self, method: DirectCollocation | None = None, solver=None):
+        """A new :class:`phocp.ocp.Transcription` (the NLP, ready to solve) with ``method``
+        (default ``DirectCollocation()``: Legendre, N = 40, degree 3) and IPOPT settings
+        ``solver`` (default ``Ipopt()``); raises :class:`ProblemError` listing every problem
+        of the statement."""
+        from .transcription import Ipopt, Transcription
+        return Transcription.build(self.statement(), method or DirectCollocation(), solver or Ipopt())
+
+    def solve(self, method: DirectCollocation | None = None, guess=None, solver=None):
+        """Transcribe and solve: a :class:`phocp.ocp.Solution`, or
+        :class:`phocp.ocp.OptimizationError` (carrying the last iterate) when IPOPT fails."""
+        return self.transcribe(method, solver).solve(guess)
+
+    def __repr__(self):
+        return (f"Problem({self.model.name!r}, controls={list(self.controls)}, horizon={self.horizon}, "
+                f"final={self._final}, objective={list(self._objective)})")
+

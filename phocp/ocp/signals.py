@@ -1,0 +1,49 @@
+"""What path constraints and final conditions read: the result's quantities at one instant as
+CasADi expressions, under the model's names (a split multi-DOF joint reads as one)."""
+from __future__ import annotations
+
+import casadi as ca
+
+from .handover import JOINT_KEYS, Handover
+
+__all__ = ["Signals"]
+
+
+class Signals:
+    """The result's quantities at one instant as CasADi expressions, by the model's names
+    (what path constraints and final conditions read)."""
+
+    def __init__(self, handover: Handover, y, t):
+        self._h, self._y, self.t = handover, y, t
+        self._layout = handover.system.layout
+
+    def __getitem__(self, key: str):
+        kind, _, name = key.partition("/")
+        segs = self._h.segments.get(name)
+        if segs and len(segs) > 1 and kind in JOINT_KEYS:
+            parts = {}
+            for internal, idx in segs:
+                v = self.raw(f"{kind}/{internal}")
+                parts.update({i: v[k] for k, i in enumerate(idx)})
+            return ca.vertcat(*[parts[i] for i in sorted(parts)])
+        return self.raw(key)
+
+    def raw(self, key: str):
+        """A quantity of the assembled system by its own (internal) name."""
+        kind = key.partition("/")[0]
+        if key not in self._layout:
+            have = sorted(k for k in self._layout if k.startswith(kind + "/"))
+            raise KeyError(f"signals: no {key!r}; known: {have}")
+        s, (r, c) = self._layout[key]
+        v = self._y[s:s + r * c]
+        return ca.reshape(v, r, c) if c > 1 else v
+
+    def q(self, joint): return self[f"q/{joint}"]
+    def qdot(self, joint): return self[f"qdot/{joint}"]
+    def qddot(self, joint): return self[f"qddot/{joint}"]
+    def effort(self, joint): return self[f"effort/{joint}"]
+    def pose(self, body): return self[f"pose/{body}"]
+    def twist(self, body): return self[f"twist/{body}"]
+
+    def position(self, body):
+        return self.pose(body)[0:3, 3]

@@ -1,0 +1,401 @@
+"""Statement -> NLP: direct collocation of the model's implicit DAE, solved with IPOPT.
+
+The NLP, in labelled sections (see :mod:`phocp.ocp.collocation` for the polynomials):
+
+- *variables*: the states ``x_k`` at the N + 1 grid points; at every collocation point the
+  states ``x_kj``, the algebraic unknowns ``z_kj`` (the parent's or the test bed's
+  accelerations and the passive joints'), the controls ``u_kj`` (accelerations of the
+  handed-over coordinates) and the slacks ``s_kj`` of :class:`PositiveWork`; the horizon T
+  when it is free. States nothing else depends on (the work of the model's energy
+  bookkeeping, a test bed's carriage position) are pure quadratures: they are left out of
+  the NLP and integrated afterwards by the same quadrature (:meth:`Context.find_quadratures`).
+  Every variable is scaled to about one (:mod:`phocp.ocp.scaling`).
+- *dynamics*: at each collocation point ``sum_r C[r, j] x_kr - h ode = 0`` and ``alg = 0``,
+  from one SX function of the point's variables (ode, alg, slack and path rows, the
+  integrand), applied to every point by ``Function.map``; continuity
+  ``x_{k+1} = sum_r D[r] x_kr`` (Radau: ``x_{k+1}`` is the last root's state itself).
+- *boundary conditions*: ``x_0`` is the model's start (fixed by bounds, so IPOPT removes it);
+  periodicity rows ``x_N[i] - x_0[i] = 0`` for the shape coordinates; the final conditions
+  from one SX function of ``x_N`` (and T).
+- *objective*: the quadrature ``sum_kj h B_j L_kj`` of the terms' integrand, plus T, plus
+  the jerk terms as a constant quadratic form.
+
+Nothing is stated twice: a prescribed joint's motion is an exact function of time inside
+the DAE (never pinned at points), its periodicity is the profile's, and the start is fixed
+by variable bounds. With IPOPT's ``mumps_scaling = 0`` the linear solver then factorises
+once per iteration. The derivatives IPOPT needs come from :mod:`phocp.ocp.nlp`.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from ..assemble import System
+from .collocation import DirectCollocation
+from .context import Context
+from .handover import Coordinate, Handover, hand_over
+from .nlp import Block, BlockNLP
+from .problem import EffortSquared, FinalTime, PositiveWork, ProblemError, Smoothness, Statement
+from .scaling import probe_scales
+from .signals import Signals
+
+__all__ = ["Ipopt", "Transcription", "Layout", "assemble_nlp"]
+
+
+@dataclass(frozen=True)
+class Ipopt:
+    """IPOPT's settings.
+
+    - ``structured``: hand IPOPT the exact Jacobian and Hessian assembled from the
+      collocation blocks (:mod:`phocp.ocp.nlp`); False lets CasADi differentiate the NLP
+      graph itself (slower; kept to check one against the other).
+    - ``compiled``: the per-point Jacobian and Hessian compiled to C (once per machine, in a
+      cache keyed by their source: :func:`phocp.ocp.nlp.compiled`).
+    - ``mumps_scaling = 0``: MUMPS's own scaling of these KKT matrices makes it refactorise
+      many times per iteration (DESIGN_NOTES); ``mu_strategy = "adaptive"``: the adaptive
+      barrier update takes about half the iterations of the monotone one on the
+      positive-work problems; ``mumps_pivot_order = 0`` (AMD) factorises the collocation
+      KKT matrices in about 3/4 of the time of MUMPS's automatic choice.
+    - ``options``: further IPOPT options as ``(("name", value), ...)``.
+    """
+    tol: float = 1e-8
+    max_iter: int = 500
+    print_level: int = 0
+    mu_strategy: str = "adaptive"
+    mumps_scaling: int = 0
+    mumps_pivot_order: int = 0
+    structured: bool = True
+    compiled: bool = False
+    options: tuple = ()
+
+    def casadi_options(self) -> dict:
+        ipopt = {"tol": self.tol, "max_iter": int(self.max_iter), "print_level": int(self.print_level),
+                 "mu_strategy": self.mu_strategy, "mumps_scaling": int(self.mumps_scaling),
+                 "mumps_pivot_order": int(self.mumps_pivot_order), "sb": "yes"}
+        ipopt.update(dict(self.options))
+        return {"ipopt": ipopt, "print_time": False}
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where each quantity sits in the NLP's variable vector: ``X[k]`` grid states,
+    ``Xc[k, j]``, ``Zc``, ``Uc``, ``Sc`` at collocation point j of interval k, ``T``."""
+    X: np.ndarray
+    Xc: np.ndarray
+    Zc: np.ndarray
+    Uc: np.ndarray
+    Sc: np.ndarray
+    T: int | None
+    n_w: int
+
+    @classmethod
+    def of(cls, N: int, d: int, nx: int, nz: int, nu: int, ns: int, free_time: bool,
+           ends_on_root: bool = False) -> "Layout":
+        """The layout, interval by interval. When the last root is the interval's end
+        (Radau), the grid state ``X[k + 1]`` *is* that root's state: one variable, and no
+        continuity row."""
+        count = iter(range(10 ** 9))
+
+        def take(n):
+            return np.array([next(count) for _ in range(n)], dtype=int)
+        X = np.zeros((N + 1, nx), int)
+        Xc, Zc = np.zeros((N, d, nx), int), np.zeros((N, d, nz), int)
+        Uc, Sc = np.zeros((N, d, nu), int), np.zeros((N, d, ns), int)
+        X[0] = take(nx)
+        for k in range(N):
+            if k and not ends_on_root:
+                X[k] = take(nx)
+            for j in range(d):
+                Xc[k, j], Zc[k, j], Uc[k, j], Sc[k, j] = take(nx), take(nz), take(nu), take(ns)
+            if ends_on_root:
+                X[k + 1] = Xc[k, d - 1]
+        if not ends_on_root:
+            X[N] = take(nx)
+        T = int(take(1)[0]) if free_time else None
+        return cls(X, Xc, Zc, Uc, Sc, T, next(count))
+
+
+@dataclass
+class _Rows:
+    """Constraint rows under construction: ``g = A w + B Phi`` with bounds and group names."""
+    A: list = field(default_factory=list)      # (row, col, value)
+    B: list = field(default_factory=list)      # (row, phi, value)
+    lb: list = field(default_factory=list)
+    ub: list = field(default_factory=list)
+    groups: list = field(default_factory=list)  # (name, start, stop)
+    n: int = 0
+
+    def add(self, name: str, count: int, lb, ub) -> np.ndarray:
+        rows = np.arange(self.n, self.n + count)
+        self.lb += np.broadcast_to(np.asarray(lb, float), (count,)).tolist()
+        self.ub += np.broadcast_to(np.asarray(ub, float), (count,)).tolist()
+        if self.groups and self.groups[-1][0] == name and self.groups[-1][2] == self.n:
+            self.groups[-1] = (name, self.groups[-1][1], self.n + count)
+        else:
+            self.groups.append((name, self.n, self.n + count))
+        self.n += count
+        return rows
+
+
+@dataclass(frozen=True)
+class Transcription:
+    """A problem transcribed: the NLP, its bounds, and how to read a solution. Made by
+    :meth:`phocp.ocp.Problem.transcribe`; :meth:`solve` returns a new Solution each time."""
+    statement: Statement
+    method: DirectCollocation
+    settings: Ipopt
+    handover: Handover
+    layout: Layout
+    xc: np.ndarray            # system states that are NLP states
+    quadratures: np.ndarray   # system states integrated afterwards (work)
+    actuated: tuple           # coordinates with a slack (PositiveWork)
+    actuated_joints: tuple    # every joint with an actuator (prescribed, handed over, effort)
+    horizon_guess: float
+    nlp: BlockNLP
+    solver: ca.Function
+    lbx: np.ndarray
+    ubx: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    groups: tuple
+    functions: dict
+    scale: np.ndarray         # w = scale * (what IPOPT sees)
+    objective_scale: float    # objective = objective_scale * (what IPOPT sees)
+    scales: dict
+    build_time_s: float
+
+    @property
+    def system(self) -> System:
+        return self.handover.system
+
+    @property
+    def free_time(self) -> bool:
+        return self.layout.T is not None
+
+    # -- building ------------------------------------------------------------------------
+    @classmethod
+    def build(cls, st: Statement, method: DirectCollocation, settings: Ipopt) -> "Transcription":
+        start = time.perf_counter()
+        problems = list(method.problems())
+        h, more = hand_over(st.model, st.controls)
+        problems += more
+        if h is None:
+            raise ProblemError(st.model.name, problems)
+        ctx = Context(st, method, h, problems)
+        ctx.check()
+        if problems:
+            raise ProblemError(st.model.name, problems)
+        tr = assemble_nlp(ctx, settings, start)
+        return tr
+
+    # -- solving -------------------------------------------------------------------------
+    def solve(self, guess=None):
+        """Solve from ``guess`` (see :func:`phocp.ocp.initial_guess`); a Solution, or raise
+        :class:`phocp.ocp.OptimizationError` with the last iterate when IPOPT fails."""
+        from .solution import solve
+        return solve(self, guess)
+
+    def times(self, T: float) -> np.ndarray:
+        """(N, d) times of the collocation points for horizon T."""
+        N, tau = self.method.N, self.method.tableau.roots
+        return (np.arange(N)[:, None] + tau[None, :]) * T / N
+
+
+def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
+    ctx.find_quadratures()
+    st, sys, tab = ctx.st, ctx.sys, ctx.method.tableau
+    N, d = ctx.method.N, ctx.method.degree
+    dae = sys.dae
+    nx, nz, nu = len(ctx.xc), dae["z"].numel(), dae["u"].numel()
+    terms = st.objective
+    actuated: list[Coordinate] = []
+    for term in terms:
+        if isinstance(term, PositiveWork) and term.smoothing is None:
+            for c in ctx.actuated(term.joints):
+                if all((c.internal, c.internal_index) != (a.internal, a.internal_index) for a in actuated):
+                    actuated.append(c)
+    ns = len(actuated)
+    L = Layout.of(N, d, nx, nz, nu, ns, ctx.free_time, tab.ends_on_root)
+    T0 = st.horizon.guess if ctx.free_time else float(st.horizon)
+
+    # one collocation point, in physical units
+    Tsym = ca.SX.sym("T") if ctx.free_time else ca.SX(1.0)
+    par = ca.SX.sym("par", 2)          # t = par0 T, h = par1 T
+    xs, zs, us, ss = (ca.SX.sym(n, k) for n, k in (("x", nx), ("z", nz), ("u", nu), ("s", ns)))
+    x_full = ctx.full_state(xs)
+    t, hstep = par[0] * Tsym, par[1] * Tsym
+    y_sys = sys.outputs(dae["t"], dae["x"], dae["z"], dae["u"])
+    ode, alg, y = ca.substitute([dae["ode"], dae["alg"], y_sys], [dae["t"], dae["x"], dae["z"], dae["u"]],
+                                [t, x_full, zs, us])
+    sig = Signals(ctx.h, y, t)
+    power = ca.vertcat(*[sig.raw(f"effort/{c.internal}")[c.internal_index] * sig.raw(f"qdot/{c.internal}")[c.internal_index]
+                         for c in actuated]) if ns else ca.SX(0, 1)
+    paths, path_lb, path_ub = [], [], []
+    for pc in st.paths:
+        e = ca.vec(ca.SX(pc.fn(sig)))
+        paths.append(e)
+        path_lb.append(np.broadcast_to(np.asarray(pc.lower, float), (e.numel(),)))
+        path_ub.append(np.broadcast_to(np.asarray(pc.upper, float), (e.numel(),)))
+    integrand = ca.SX(0)
+    slack_of = {(c.internal, c.internal_index): k for k, c in enumerate(actuated)}
+    for term in terms:
+        if isinstance(term, PositiveWork) and term.smoothing is None:
+            integrand += term.weight * sum(ss[slack_of[(c.internal, c.internal_index)]]
+                                           for c in ctx.actuated(term.joints))
+        elif isinstance(term, PositiveWork):
+            for c in ctx.actuated(term.joints):
+                P_c = sig.raw(f"effort/{c.internal}")[c.internal_index] * sig.raw(f"qdot/{c.internal}")[c.internal_index]
+                integrand += term.weight * 0.5 * (P_c + ca.sqrt(P_c ** 2 + term.smoothing ** 2))
+        elif isinstance(term, EffortSquared):
+            integrand += term.weight * sum(sig.raw(f"effort/{c.internal}")[c.internal_index] ** 2
+                                           for c in ctx.actuated(term.joints))
+        elif isinstance(term, Smoothness) and term.order == 2:
+            cs = ctx.h.controls if term.joints is None else \
+                [c for n in term.joints for c in ctx.coordinates(n)]
+            integrand += term.weight * sum(us[ctx.u_index(c)] ** 2 for c in cs)
+    has_L = not (integrand.is_constant() and float(integrand) == 0.0)
+    path = ca.vertcat(*paths) if paths else ca.SX(0, 1)
+    n_path = path.numel()
+    v = ca.vertcat(*([Tsym] if ctx.free_time else []), xs, zs, us, ss)
+    physical = ca.Function("point_physical", [par, v], [power, integrand])
+
+    # scaling: every variable, row and the objective to about one (see _scales)
+    sc = probe_scales(ctx, T0, physical, ns)
+    Sv = np.concatenate([[sc["T"]] if ctx.free_time else [], sc["x"], sc["z"], sc["u"], sc["s"]])
+    v_tilde = ca.SX.sym("v", v.numel())
+    outs = [-hstep * ode[ctx.xc] / sc["x"], alg / sc["alg"], (ss - power) / sc["s"], path] + \
+        ([hstep * integrand / sc["J"]] if has_L else [])
+    scaled = ca.substitute(ca.vertcat(*outs), v, ca.DM(Sv) * v_tilde)
+    point = ca.Function("collocation_point", [par, v_tilde], [ca.cse(scaled)])
+
+    # final conditions
+    fin, fin_lb, fin_ub = ctx.final_conditions(x_full, Tsym)
+    if ctx.problems:
+        raise ProblemError(st.model.name, ctx.problems)
+    vN = ca.vertcat(*([Tsym] if ctx.free_time else []), xs)
+    SvN = np.concatenate([[sc["T"]] if ctx.free_time else [], sc["x"]])
+    vN_tilde = ca.SX.sym("v", vN.numel())
+    final = ca.Function("final", [ca.SX.sym("p", 0), vN_tilde],
+                        [ca.cse(ca.substitute(fin, vN, ca.DM(SvN) * vN_tilde))]) if fin.numel() else None
+
+    # blocks
+    Tidx = [L.T] if ctx.free_time else []
+    times = (np.arange(N)[:, None] + tab.roots[None, :]) / N
+    params = np.vstack([times.ravel(), np.full(N * d, 1.0 / N)])
+    if not ctx.free_time:
+        params = params * T0
+    index = np.array([np.concatenate([Tidx, L.Xc[k, j], L.Zc[k, j], L.Uc[k, j], L.Sc[k, j]])
+                      for k in range(N) for j in range(d)], int).T
+    blocks = [Block("collocation_point", point, params, index)]
+    if final is not None:
+        blocks.append(Block("final", final, np.zeros((0, 1)), np.concatenate([Tidx, L.X[N]]).astype(int)[:, None]))
+    n_out = point.size1_out(0)
+    phi_final = N * d * n_out
+
+    # constraints
+    R = _Rows()
+    for k in range(N):
+        for j in range(d):
+            base = (k * d + j) * n_out
+            rows = R.add("collocation", nx, 0.0, 0.0)
+            for i, r in enumerate(rows):
+                R.A.append((r, L.X[k, i], tab.C[0, j]))
+                for m in range(d):
+                    R.A.append((r, L.Xc[k, m, i], tab.C[m + 1, j]))
+                R.B.append((r, base + i, 1.0))
+            for name, count, lb, ub, off in (("algebraic", nz, 0.0, 0.0, nx),
+                                             ("positive power slack", ns, 0.0, np.inf, nx + nz),
+                                             ("path", n_path, np.concatenate(path_lb) if paths else 0.0,
+                                              np.concatenate(path_ub) if paths else 0.0, nx + nz + ns)):
+                if count:
+                    rows = R.add(name, count, lb, ub)
+                    R.B += [(r, base + off + i, 1.0) for i, r in enumerate(rows)]
+        if tab.ends_on_root:   # X[k + 1] is the last root's state (Layout.of)
+            continue
+        rows = R.add("continuity", nx, 0.0, 0.0)
+        for i, r in enumerate(rows):
+            R.A.append((r, L.X[k + 1, i], 1.0))
+            R.A.append((r, L.X[k, i], -tab.D[0]))
+            for m in range(d):
+                if tab.D[m + 1] != 0.0:
+                    R.A.append((r, L.Xc[k, m, i], -tab.D[m + 1]))
+    for c in ctx.periodic_coordinates():
+        for what in ("q", "qdot"):
+            i = ctx.x_index(c, what)
+            if i is None:
+                continue
+            r = R.add("periodic", 1, 0.0, 0.0)[0]
+            R.A += [(r, L.X[N, i], 1.0), (r, L.X[0, i], -1.0)]
+    if final is not None:
+        rows = R.add("final", fin.numel(), fin_lb, fin_ub)
+        R.B += [(r, phi_final + i, 1.0) for i, r in enumerate(rows)]
+    n_phi = phi_final + (fin.numel() if final is not None else 0)
+    A = _sparse(R.A, R.n, L.n_w)
+    B = _sparse(R.B, R.n, n_phi)
+
+    # objective
+    c = np.zeros(n_phi)
+    if has_L:
+        for k in range(N):
+            for j in range(d):
+                c[(k * d + j) * n_out + n_out - 1] = tab.B[j]
+    a = np.zeros(L.n_w)
+    for term in terms:
+        if isinstance(term, FinalTime):
+            a[L.T] += term.weight * sc["T"] / sc["J"]
+    Q = ctx.jerk_form(L, T0)
+
+
+    # variable bounds
+    lbx, ubx = np.full(L.n_w, -np.inf), np.full(L.n_w, np.inf)
+    lbx[L.X[0]] = ubx[L.X[0]] = sys.x0[ctx.xc]
+    lbx[L.Sc.ravel()] = 0.0
+    if ctx.free_time:
+        lbx[L.T], ubx[L.T] = st.horizon.lower, st.horizon.upper
+    states = np.concatenate([L.X[1:].reshape(-1, nx), L.Xc.reshape(-1, nx)])
+    for bnd in st.bounds:
+        for crd in ctx.coordinates(bnd.name):
+            for what in ("q", "qdot"):
+                iv = getattr(bnd, what)
+                i = ctx.x_index(crd, what)
+                if iv is not None and i is not None:
+                    lbx[states[:, i]] = np.maximum(lbx[states[:, i]], iv[0])
+                    ubx[states[:, i]] = np.minimum(ubx[states[:, i]], iv[1])
+            if bnd.qddot is not None and ctx.kind(crd) == "control":
+                ui = L.Uc[:, :, ctx.u_index(crd)].ravel()
+                lbx[ui] = np.maximum(lbx[ui], bnd.qddot[0])
+                ubx[ui] = np.minimum(ubx[ui], bnd.qddot[1])
+
+    Sw = np.ones(L.n_w)
+    Sw[L.X] = sc["x"]
+    Sw[L.Xc] = sc["x"]
+    Sw[L.Zc] = sc["z"]
+    Sw[L.Uc] = sc["u"]
+    Sw[L.Sc] = sc["s"]
+    if ctx.free_time:
+        Sw[L.T] = sc["T"]
+
+    if Q is not None:
+        Q = sp.diags(Sw) @ Q @ sp.diags(Sw) / sc["J"]
+    nlp = BlockNLP(L.n_w, blocks, A, B, c, a, Q)
+    nlp_dict, derivs = nlp.functions(settings.structured, settings.compiled and settings.structured)
+    opts = dict(settings.casadi_options(), **derivs)
+    solver = ca.nlpsol("phocp_ocp", "ipopt", nlp_dict, opts)
+    functions = {"point": point, "final": final, "nlp": nlp_dict, "derivatives": derivs,
+                 "options": opts, "physical": physical}
+    return Transcription(st, ctx.method, settings, ctx.h, L, ctx.xc, ctx.quad, tuple(actuated),
+                         tuple(sorted({c.joint for c in ctx.actuated(None)})),
+                         T0, nlp, solver, lbx / Sw, ubx / Sw, np.array(R.lb), np.array(R.ub),
+                         tuple(R.groups), functions, Sw, float(sc["J"]), sc,
+                         time.perf_counter() - start)
+
+
+def _sparse(entries, nrow, ncol):
+    if not entries:
+        return sp.csr_matrix((nrow, ncol))
+    r, c, v = (np.array(a) for a in zip(*entries))
+    return sp.csr_matrix((v.astype(float), (r.astype(int), c.astype(int))), shape=(nrow, ncol))

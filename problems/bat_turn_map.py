@@ -1,0 +1,106 @@
+"""Robotic bat: least positive work against the yaw per wingbeat, the map of what a turn costs (thesis 5.11, table 5.10, optimal control).
+
+Objective: the minimum positive actuator work of a wingbeat that yaws the body by a
+target angle, for targets from 1 to 20 deg per wingbeat, each optimum warm-started from
+its neighbour's (primal and dual), with the thesis's hand-made profile on the same plot.
+
+Setup: the problem of ``bat_turn`` (same model, controls, ranges, objective and
+transcription: Legendre, N = 40, degree 3); only the target changes. The first target
+starts from the hand-made profiles, every later one from the previous optimum.
+
+Notes: mirror symmetry makes the cost of a turn to the right that of the same turn to
+the left, so only positive targets are solved. The prescribed flap's own work is in every
+point: the curve starts at what flapping alone costs, and small turns come almost free.
+Works are measured on the re-simulated optimum (as in ``bat_turn``). IPOPT's warm start
+from a neighbour saves few iterations here: neighbouring optima differ in which joint
+limits are active.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from phocp import ocp, report, viz
+
+try:
+    from . import _bat, bat_rotate, bat_turn
+except ImportError:  # run as a script
+    import _bat
+    import bat_rotate
+    import bat_turn
+
+THESIS = "5.11, table 5.10 (optimal control)"
+TARGETS_DEG = (1.0, 2.5, 5.0, 7.5, 10.0, 12.5, 15.0, 17.5, 20.0)
+QUICK_TARGETS_DEG = (2.0, 5.0, 8.0)
+
+
+def build(target_deg: float = bat_turn.TARGET_DEG):
+    """The problem of one point of the map (that of ``bat_turn``)."""
+    return bat_turn.build(target_deg)
+
+
+def headline(m: dict) -> str:
+    w = dict(zip(m["targets_deg"], m["positive_work_J"]))
+    return (f"least positive work vs yaw per wingbeat, {len(w)} warm-started optima from "
+            f"{min(w):g} to {max(w):g} deg: {min(w.values()) * 1e3:.1f} to {max(w.values()) * 1e3:.1f} mJ "
+            f"(hand profile {m['hand_profile_work'] * 1e3:.1f} mJ at {m['hand_profile_yaw_per_beat_deg']:.2f} deg); "
+            f"{m['ipopt_iterations']} IPOPT iterations in all")
+
+
+def main(argv=None) -> dict:
+    args = report.parse_args("bat_turn_map", argv, __doc__)
+    viz.use_backend(not args.no_show)
+    targets = QUICK_TARGETS_DEG if args.quick else TARGETS_DEG
+    method = ocp.DirectCollocation(N=bat_turn.QUICK_N if args.quick else bat_turn.N,
+                                   degree=bat_turn.DEGREE, scheme=bat_turn.SCHEME)
+    rows, guess = [], _bat.hand_guess()
+    with report.Timer() as timer:
+        for target in targets:
+            sol = bat_turn.solve(target, method, guess=guess)
+            m, _ = bat_turn.measure(sol)
+            rows.append(dict(m, target_deg=target))
+            guess = sol
+        hand = bat_rotate.hand_profile_metrics()
+    statuses = [r["ipopt_status"] for r in rows]
+    metrics = {
+        "targets_deg": list(targets),
+        "positive_work_J": [r["positive_work_J"] for r in rows],
+        "objective": [r["objective"] for r in rows],
+        "achieved": [r["achieved"] for r in rows],
+        "iterations": [r["ipopt_iterations"] for r in rows],
+        "verify": [r["verify_max_abs"] for r in rows],
+        "solve_times_s": [r["solve_time_s"] for r in rows],
+        "ipopt_status": next((s for s in statuses if s != "Solve_Succeeded"), "Solve_Succeeded"),
+        "ipopt_iterations": int(sum(r["ipopt_iterations"] for r in rows)),
+        "solve_time_s": float(sum(r["solve_time_s"] for r in rows)),
+        "verify_max_abs": float(max(r["verify_max_abs"] for r in rows)),
+        "intervals": method.N, "degree": method.degree,
+        "hand_profile_yaw_per_beat_deg": hand["yaw_per_beat_deg"],
+        "hand_profile_work": hand["positive_work_per_beat_J"],
+        "wall_time_s": timer.s,
+    }
+    report.write_summary(args, metrics,
+                         {"bat": _bat.describe(), "controls": list(_bat.CONTROLS),
+                          "objective": "positive work (slacks) + jerk", "jerk_weight": bat_turn.JERK_WEIGHT},
+                         {"transcription": f"direct collocation, {bat_turn.SCHEME}", "N": method.N,
+                          "degree": method.degree, "warm_start": "previous target's optimum (primal and dual)",
+                          "first_guess": "the thesis's hand-made profiles"})
+    fig = viz.overlay([
+        ("positive work per wingbeat [mJ]", {
+            "optimum (re-simulated)": (list(targets), 1e3 * np.array(metrics["positive_work_J"])),
+            "thesis's hand-made profile": ([hand["yaw_per_beat_deg"]], [1e3 * hand["positive_work_per_beat_J"]])}),
+        ("IPOPT iterations", {"warm-started from the previous target": (list(targets), metrics["iterations"])}),
+    ], "Bat: what a turn costs (least positive work, warm-started)")
+    for ax in fig.axes:
+        for line in ax.lines:
+            line.set_marker("o")
+    fig.axes[0].lines[1].set_markersize(9)
+    fig.axes[-1].set_xlabel("yaw per wingbeat [deg]")
+    viz.save(fig, args.out / "work_map.png")
+    for k, v in metrics.items():
+        print(f"{k}: {v}")
+    viz.show()
+    return metrics
+
+
+if __name__ == "__main__":
+    main()
