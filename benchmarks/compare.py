@@ -2,29 +2,41 @@
 
 The same models (``benchmarks/models.py``: base_flapping, base_flapping with one wing 90
 degrees behind, and flexible wings of N = 1 ... 64 passive sections per side) are built in
-the three tools, checked to agree with phocp over 1.75 s, then timed simulating 20 s
-(zero gravity, free-flying body, output every 0.01 s) at two error targets, 1e-6 and 1e-9.
+the three tools, checked to agree with phocp over 1.75 s (every body's pose to 1e-5), then
+timed simulating 20 s (zero gravity, free-flying body, output every 0.01 s, 2001 samples)
+at two error targets, 1e-6 and 1e-9.
 
 The error of a run is the worst of
   - the energy balance ``max |E(t) - E(0) - W(t)|`` over the peak kinetic energy
     (E kinetic + spring potential, W the work of the drives and dampers), and
   - the momentum drift ``max |P(t) - P(0)|`` of the tree's total world momentum over the
     momentum the wings exchange with the body (``max |P_body|``),
-both on the output grid; peak kinetic energy and exchanged momentum are taken from one
-reference run per model, so every tool is measured against the same scales.
+both on the output grid; the two scales come from one MuJoCo run (RK4, h = 2.5 ms) per
+model, so every tool is measured against the same numbers.
 
-For each tool a small search over its accuracy setting (phocp: rtol with atol = rtol*1e-4,
-method cvodes or idas; Pinocchio/scipy: rtol, atol = rtol*1e-4; MuJoCo: the RK4 timestep)
-finds the cheapest setting whose error is below each target; a target no setting reaches
-within the time cap is recorded with the best error reached. The chosen settings are then
-timed: median of ``--repeat`` runs, interleaved (tool by tool within each repeat). Setup
-(phocp's assemble and first-call build, MuJoCo's compile, Pinocchio's model) is reported
-separately. Search runs go in a forked child with a hard timeout (``--max-run-s``).
+Settings searched (``runners.py`` says how each tool is driven): phocp rtol with
+atol = rtol*1e-4, method cvodes and idas (what "auto" picks is one of them); Pinocchio/scipy
+DOP853 rtol, atol = rtol*1e-4; MuJoCo the RK4 timestep 10 ms / 2^k. rtols step by sqrt(10).
+For each tool, method and target the *loosest* setting whose error is under the target is
+found: on the two base models by sweeping every setting from the loosest on (these give the
+accuracy-vs-time curves), on the flexible wings by walking from a guess (the previous N's
+answer). A run that would pass ``--max-run-s`` ends the walk towards tighter settings (the
+target is then recorded as missed, with the best error reached); a tool and method whose
+cheapest run, extrapolated from the last two N, would pass the cap at the next N gets one
+run per target there (timeout 3x the cap) or, beyond that, is skipped (noted in the row).
+Search runs go in a forked child with a hard timeout.
+
+Timing: the chosen settings (phocp: the candidate of each method, the faster one is
+reported) are run again in this process, median of ``--repeat`` runs interleaved tool by
+tool; a run longer than 10 s is not repeated and its search run is its timing (noted).
+Setup (phocp's assemble and first call, MuJoCo's compile, Pinocchio's model) is reported
+separately. One thread per tool (OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set).
 
     python benchmarks/compare.py            # the full benchmark (about 15 min on 2 cores)
-    python benchmarks/compare.py --quick    # 2 s horizon, 1 repeat, N <= 2 (under a minute)
+    python benchmarks/compare.py --quick    # 2 s horizon, 1 repeat, N in (1, 2): under a minute
 
-Writes results/benchmarks/summary.json, table.md, accuracy_vs_time.png, time_vs_n.png.
+Writes results/benchmarks/summary.json (``rows``: one per model, tool and target),
+table.md, accuracy_vs_time.png and time_vs_n.png.
 """
 from __future__ import annotations
 
@@ -127,7 +139,7 @@ def agreement(sims: dict, args) -> dict:
     ph_sim = sims["phocp"]
     ref = None
     tried = []
-    for method, rtol in [("cvodes", 1e-10), ("idas", 1e-10), ("idas", 1e-9), ("idas", 1e-8),
+    for method, rtol in [("cvodes", 1e-9), ("idas", 1e-9), ("idas", 1e-8),
                          ("idas", 1e-7), ("idas", 1e-6)]:
         if method not in phocp_methods(ph_sim):
             continue
@@ -218,8 +230,8 @@ def search(tool: str, sim, scales, args) -> list[dict]:
                 + ("" if r.ok else f"  ({r.message[:70]})"))
             if not r.ok and "timeout" in r.message:
                 state["blocked"] = -1      # every other setting of the group is as slow
-            elif r.ok and r.wall_s > args.max_run_s / 2:
-                state["blocked"] = min(state["blocked"], i + 1)
+            elif r.ok and r.wall_s * (2.0 if tool == "mujoco" else 1.5) > timeout:
+                state["blocked"] = min(state["blocked"], i + 1)   # the next would pass the cap
             state["fails"] = 0 if r.ok else state["fails"] + 1
             if state["fails"] >= 2:
                 state["blocked"] = min(state["blocked"], i + 1)
@@ -298,7 +310,8 @@ def bench_model(spec, args) -> dict:
     setup = {t: s.setup_s for t, s in sims.items()}
     if "phocp" in sims:
         for m in phocp_methods(sims["phocp"]):
-            setup[f"phocp_first_call_{m}"] = sims["phocp"].warm(m)
+            if ("phocp", m) not in args.skip.get(spec.name, {}):
+                setup[f"phocp_first_call_{m}"] = sims["phocp"].warm(m)
     log("  setup (s): " + ", ".join(f"{k} {v:.3f}" for k, v in setup.items()))
 
     agree = agreement(sims, args) if "phocp" in sims else {}
@@ -556,8 +569,8 @@ def main(argv=None) -> dict:
     args.t_final = 2.0 if quick else runners.T_FINAL
     args.repeat = args.repeat or (1 if quick else 5)
     args.ns = args.ns if args.ns is not None else ([1, 2] if quick else [1, 2, 4, 8, 16, 32, 64])
-    args.max_run_s = args.max_run_s or (5.0 if quick else 40.0)
-    args.cell_budget_s = 3.0 if quick else 15.0     # timing: about this many seconds per cell
+    args.max_run_s = args.max_run_s or (5.0 if quick else 45.0)
+    args.cell_budget_s = 3.0 if quick else 10.0     # timing: about this many seconds per cell
     args.targets = TARGETS
     args.rtols = RTOLS[::2] if quick else RTOLS
     args.timesteps = TIMESTEPS[:6] if quick else TIMESTEPS

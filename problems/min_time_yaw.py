@@ -86,7 +86,7 @@ def main(argv=None) -> dict:
     method = ocp.DirectCollocation(N=QUICK_N if args.quick else N, degree=DEGREE)
     _, problem = build()
     with report.Timer() as timer:
-        sol = problem.solve(method, guess=guess(), solver=ocp.Ipopt(compiled=True))
+        sol = problem.solve(method, guess=guess(), solver=ocp.Ipopt(compiled=True, max_iter=1000))
         v = sol.verify()
     res = v.result
     limits = {"shoulder": [RATES["flap"], RATES["sweep"]], "elbow": [RATES["elbow"]], "wrist": [RATES["wrist"]]}

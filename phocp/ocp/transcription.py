@@ -58,8 +58,10 @@ class Ipopt:
     - ``mumps_scaling = 0``: MUMPS's own scaling of these KKT matrices makes it refactorise
       many times per iteration (DESIGN_NOTES); ``mu_strategy = "adaptive"``: the adaptive
       barrier update takes about half the iterations of the monotone one on the
-      positive-work problems; ``mumps_pivot_order = 0`` (AMD) factorises the collocation
-      KKT matrices in about 3/4 of the time of MUMPS's automatic choice.
+      positive-work problems. ``mumps_pivot_order``: MUMPS's fill-reducing ordering; by
+      default (None) AMD (0) for a fixed horizon, which factorises these KKT matrices in
+      about 3/4 of the time of MUMPS's automatic choice, and METIS (5) for a free one,
+      whose horizon variable couples every interval (AMD then takes 3 times as long).
     - ``options``: further IPOPT options as ``(("name", value), ...)``.
     """
     tol: float = 1e-8
@@ -67,7 +69,7 @@ class Ipopt:
     print_level: int = 0
     mu_strategy: str = "adaptive"
     mumps_scaling: int = 0
-    mumps_pivot_order: int = 0
+    mumps_pivot_order: int | None = None
     structured: bool = True
     compiled: bool = False
     options: tuple = ()
@@ -75,7 +77,9 @@ class Ipopt:
     def casadi_options(self) -> dict:
         ipopt = {"tol": self.tol, "max_iter": int(self.max_iter), "print_level": int(self.print_level),
                  "mu_strategy": self.mu_strategy, "mumps_scaling": int(self.mumps_scaling),
-                 "mumps_pivot_order": int(self.mumps_pivot_order), "sb": "yes"}
+                 "sb": "yes"}
+        if self.mumps_pivot_order is not None:
+            ipopt["mumps_pivot_order"] = int(self.mumps_pivot_order)
         ipopt.update(dict(self.options))
         return {"ipopt": ipopt, "print_time": False}
 
@@ -83,7 +87,8 @@ class Ipopt:
 @dataclass(frozen=True)
 class Layout:
     """Where each quantity sits in the NLP's variable vector: ``X[k]`` grid states,
-    ``Xc[k, j]``, ``Zc``, ``Uc``, ``Sc`` at collocation point j of interval k, ``T``."""
+    ``Xc[k, j]``, ``Zc``, ``Uc``, ``Sc`` at collocation point j of interval k, ``T`` the free
+    horizon."""
     X: np.ndarray
     Xc: np.ndarray
     Zc: np.ndarray
@@ -283,16 +288,17 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
                         [ca.cse(ca.substitute(fin, vN, ca.DM(SvN) * vN_tilde))]) if fin.numel() else None
 
     # blocks
-    Tidx = [L.T] if ctx.free_time else []
     times = (np.arange(N)[:, None] + tab.roots[None, :]) / N
     params = np.vstack([times.ravel(), np.full(N * d, 1.0 / N)])
     if not ctx.free_time:
         params = params * T0
-    index = np.array([np.concatenate([Tidx, L.Xc[k, j], L.Zc[k, j], L.Uc[k, j], L.Sc[k, j]])
+    index = np.array([np.concatenate([[L.T] if ctx.free_time else [], L.Xc[k, j], L.Zc[k, j],
+                                      L.Uc[k, j], L.Sc[k, j]])
                       for k in range(N) for j in range(d)], int).T
     blocks = [Block("collocation_point", point, params, index)]
     if final is not None:
-        blocks.append(Block("final", final, np.zeros((0, 1)), np.concatenate([Tidx, L.X[N]]).astype(int)[:, None]))
+        blocks.append(Block("final", final, np.zeros((0, 1)),
+                            np.concatenate([[L.T] if ctx.free_time else [], L.X[N]]).astype(int)[:, None]))
     n_out = point.size1_out(0)
     phi_final = N * d * n_out
 
@@ -384,6 +390,8 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
     nlp = BlockNLP(L.n_w, blocks, A, B, c, a, Q)
     nlp_dict, derivs = nlp.functions(settings.structured, settings.compiled and settings.structured)
     opts = dict(settings.casadi_options(), **derivs)
+    if settings.mumps_pivot_order is None:
+        opts["ipopt"]["mumps_pivot_order"] = 5 if ctx.free_time else 0
     solver = ca.nlpsol("phocp_ocp", "ipopt", nlp_dict, opts)
     functions = {"point": point, "final": final, "nlp": nlp_dict, "derivatives": derivs,
                  "options": opts, "physical": physical}
