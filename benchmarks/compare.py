@@ -28,7 +28,7 @@ Search runs go in a forked child with a hard timeout.
 
 Timing: the chosen settings (phocp: the candidate of each method, the faster one is
 reported) are run again in this process, median of ``--repeat`` runs interleaved tool by
-tool; a run longer than 10 s is not repeated and its search run is its timing (noted).
+tool; a run longer than 8 s is not repeated and its search run is its timing (noted).
 Setup (phocp's assemble and first call, MuJoCo's compile, Pinocchio's model) is reported
 separately. One thread per tool (OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set).
 
@@ -245,9 +245,12 @@ def search(tool: str, sim, scales, args) -> list[dict]:
             log(f"    {tool:9s} {gname}: one run per target ({single})")
             hint = args.hints.get((tool, gname), {})
             for target in sorted(args.targets, reverse=True):
-                i = hint.get(target, _default_index(tool, group, target))
-                if state["blocked"] >= 0:
-                    run(min(i, len(group) - 1))
+                i = hint.get(target, _default_index(tool, group, target)) + 1  # errors grow with N
+                if state["blocked"] < 0:
+                    break
+                pt = run(min(i, len(group) - 1))
+                if not pt["ok"] or pt["wall_s"] > timeout / 2:
+                    break
         elif args.sweep:
             for i in range(len(group)):
                 if i >= state["blocked"]:
@@ -383,6 +386,10 @@ def bench_model(spec, args) -> dict:
                                                for wl, _, p in timed if p is not point]
                 if not reached:
                     row["note"] = "target not reached within the search (best error shown)"
+                    single = [m for (t, g), m in args.single.get(spec.name, {}).items()
+                              if t == tool]
+                    if single:
+                        row["note"] += "; one run per target only: " + single[0]
             else:
                 skipped = [p["message"] for p in searched.get(tool, []) if p.get("skipped")]
                 row["note"] = "; ".join(skipped) or "no successful run"
@@ -408,11 +415,26 @@ def update_skips(result: dict, next_name: str, args) -> None:
     growth since the previous N (at least 4x per doubling); skip it there when the prediction
     passes the per-run cap (recorded in the rows' notes)."""
     name = result["spec"].name
+    # a phocp method slower than the other one by 1.5x at every target is not followed
+    pts = result["search"].get("phocp", [])
+    best = {}
+    for g in ("cvodes", "idas"):
+        for target in args.targets:
+            under = [p["wall_s"] for p in pts if p.get("group") == g and p["ok"]
+                     and p["error"] < target]
+            best[g, target] = min(under) if under else np.inf
+    for g, other in (("cvodes", "idas"), ("idas", "cvodes")):
+        if all(best[g, t] > 1.5 * best[other, t] for t in args.targets) and \
+                all(np.isfinite(best[other, t]) for t in args.targets):
+            args.skip.setdefault(next_name, {})[("phocp", g)] = (
+                f"dominated: over 1.5x slower than {other} at both targets at {name}")
     for tool, pts in result["search"].items():
         for g in {p.get("group") for p in pts if p.get("group")}:
             gp = [p for p in pts if p.get("group") == g]
             if any(p.get("skipped") for p in gp):
                 args.skip.setdefault(next_name, {})[(tool, g)] = args.skip[name][(tool, g)]
+                continue
+            if (tool, g) in args.skip.get(next_name, {}):
                 continue
             done = [p["wall_s"] for p in gp if p["ok"]]
             cheapest = min(done) if done else max(p["wall_s"] for p in gp)
@@ -456,7 +478,7 @@ def table(results: list[dict], args) -> str:
                 return f"{o['wall_s'] / p['wall_s']:.1f}x"
             lines.append(f"| {res['spec'].name} | {target:.0e} | {_cell(p)} | {_cell(m)} | "
                          f"{_cell(q)} | {ratio(m)} | {ratio(q)} |")
-    lines += ["", "Setup, not in the times above (s): "]
+    lines += ["", "Setup, not in the times above (s):"]
     lines += ["", "| model | phocp assemble | phocp first call | MuJoCo compile | Pinocchio build |",
               "|---|---|---|---|---|"]
     for res in results:
@@ -570,7 +592,7 @@ def main(argv=None) -> dict:
     args.repeat = args.repeat or (1 if quick else 5)
     args.ns = args.ns if args.ns is not None else ([1, 2] if quick else [1, 2, 4, 8, 16, 32, 64])
     args.max_run_s = args.max_run_s or (5.0 if quick else 45.0)
-    args.cell_budget_s = 3.0 if quick else 10.0     # timing: about this many seconds per cell
+    args.cell_budget_s = 3.0 if quick else 8.0      # timing: about this many seconds per cell
     args.targets = TARGETS
     args.rtols = RTOLS[::2] if quick else RTOLS
     args.timesteps = TIMESTEPS[:6] if quick else TIMESTEPS
