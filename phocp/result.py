@@ -78,6 +78,17 @@ class Result:
             raise ValueError(f"momentum: frame must be 'body' or 'world', got {frame!r}")
         return self[f"momentum/{body}" if frame == "body" else f"momentum_world/{body}"]
 
+    def centre_of_mass(self, model=None) -> np.ndarray:
+        """(N, 3) world centre of mass of the whole tree (masses and centres from ``model``,
+        or from the model description saved with the result)."""
+        from . import inertia
+        bodies = ([(b.name, np.asarray(b.inertia, float)) for b in model.bodies] if model is not None
+                  else [(b["name"], np.asarray(b["inertia"], float))
+                        for b in self.meta["model_description"]["bodies"]])
+        total = sum(inertia.mass(G) for _, G in bodies)
+        return sum(inertia.mass(G) * (self.pose(n) @ np.append(inertia.com(G), 1.0))[:, :3]
+                   for n, G in bodies) / total
+
     def total_momentum(self) -> np.ndarray:
         """(N, 6) world momentum of the whole tree about the world origin."""
         return sum(self.momentum(b, "world") for b in self.bodies)

@@ -199,13 +199,7 @@ def dominant_frequency(t, y) -> float:
 
 def centre_of_mass(res: ph.Result, model: ph.Model) -> np.ndarray:
     """(N, 3) world centre of mass of the whole tree."""
-    total, acc = 0.0, 0.0
-    for b in model.bodies:
-        mb = inertia.mass(b.inertia)
-        c = np.append(inertia.com(b.inertia), 1.0)
-        acc = acc + mb * (res.pose(b.name) @ c)[:, :3]
-        total += mb
-    return acc / total
+    return res.centre_of_mass(model)
 
 
 def body_pitch(res: ph.Result) -> np.ndarray:

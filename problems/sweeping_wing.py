@@ -127,12 +127,7 @@ def energy_balance_rel(res: ph.Result) -> float:
 
 def centre_of_mass(res: ph.Result, model: ph.Model) -> np.ndarray:
     """(N, 3) world centre of mass of the whole tree."""
-    total, acc = 0.0, 0.0
-    for b in model.bodies:
-        mb = inertia.mass(b.inertia)
-        acc = acc + mb * (res.pose(b.name) @ np.append(inertia.com(b.inertia), 1.0))[:, :3]
-        total += mb
-    return acc / total
+    return res.centre_of_mass(model)
 
 
 def beat_ends(res: ph.Result) -> np.ndarray:

@@ -107,12 +107,8 @@ def drift(res: ph.Result) -> dict:
 
 
 def centre_of_mass(res: ph.Result, model: ph.Model) -> np.ndarray:
-    acc, total = 0.0, 0.0
-    for b in model.bodies:
-        mb = inertia.mass(b.inertia)
-        acc = acc + mb * (res.pose(b.name) @ np.append(inertia.com(b.inertia), 1.0))[:, :3]
-        total += mb
-    return acc / total
+    """(N, 3) world centre of mass of the whole tree."""
+    return res.centre_of_mass(model)
 
 
 def headline(m: dict) -> str:
