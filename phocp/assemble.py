@@ -30,6 +30,7 @@ import numpy as np
 
 from . import inertia as _inertia
 from . import lie
+from .compile import compiled, evaluate
 from .drives import Drive, SpringDamper
 from .model import Model, ModelError
 
@@ -137,6 +138,7 @@ class System:
     u_names: list[str] = field(default_factory=list)
     z_explicit: ca.SX | None = field(default=None, repr=False)
     _explicit: dict | None = field(default=None, repr=False)
+    _cache: dict = field(default_factory=dict, repr=False)  # built functions, by use
 
     @property
     def name(self) -> str:
@@ -161,17 +163,44 @@ class System:
         """``Function(t, x, u) -> z`` of the explicit form."""
         return self.explicit()["z_of"]
 
-    def z_at(self, t, X, U) -> np.ndarray:
-        """``consistent_z`` at many samples at once: t (N,), X (nx, N), U (nu, N) -> (nz, N)
-        (by the articulated-body recursion where the model has it, else batched solves)."""
+    def mapped(self, name: str, n: int, compile: bool = False) -> ca.Function:
+        """``outputs``, ``z_of`` or ``residual_jac`` with dense results, mapped over ``n``
+        samples (compiled to C when ``compile``); built once per (name, n, compile)."""
+        key = (name, n, compile)
+        if key not in self._cache:
+            f = self.z_of() if name == "z_of" else getattr(self, name)
+            f = ca.Function(name, f.sx_in(), [ca.densify(y) for y in f.call(f.sx_in())],
+                            f.name_in(), f.name_out())
+            self._cache[key] = (compiled(f, False) if compile else f).map(n)
+        return self._cache[key]
+
+    def solve_z(self, t, X, U, compile: bool = False) -> np.ndarray:
+        """:meth:`consistent_z` at many samples at once: t (N,), X (N, nx), U (N, nu) -> Z
+        (N, nz), by the articulated-body recursion where the model has it, else batched solves."""
+        t = np.asarray(t, float).reshape(-1)
         N, nz = len(t), len(self.z_names)
         if nz == 0:
-            return np.zeros((0, N))
+            return np.zeros((N, 0))
         if self.z_explicit is not None:
-            return np.array(self.z_of().map(N)(np.reshape(t, (1, -1)), X, U), dtype=float)
-        M, b = (np.array(v, dtype=float) for v in self.residual_jac.map(N)(np.reshape(t, (1, -1)), X, U))
-        M = M.reshape(nz, N, nz).transpose(1, 0, 2)
-        return np.linalg.solve(M, -b.T[:, :, None])[:, :, 0].T
+            return evaluate(self.mapped("z_of", N, compile), t, X, U)[0]
+        M, b = evaluate(self.mapped("residual_jac", N, compile), t, X, U)
+        return np.linalg.solve(M.reshape(N, nz, nz).transpose(0, 2, 1), -b[:, :, None])[:, :, 0]
+
+    def sample(self, t, X, U, Z=None, compile: bool = False) -> dict:
+        """Everything at the samples ``t`` (N,) of states ``X`` (N, nx) and inputs ``U``
+        (N, nu): ``{"x", "z", "u"}`` and every output of ``layout``, shaped (N, ...). The
+        algebraic unknowns ``Z`` (N, nz), when not given, are solved afresh from each sample
+        (to round-off, not to an integrator's tolerance)."""
+        t = np.asarray(t, float).reshape(-1)
+        N = len(t)
+        Z = self.solve_z(t, X, U, compile) if Z is None else Z
+        Y = evaluate(self.mapped("outputs", N, compile), t, X, Z, U)[0]
+        data = {"x": np.asarray(X, float), "z": Z, "u": np.asarray(U, float)}
+        for key, (s, (r, c)) in self.layout.items():
+            block = Y[:, s:s + r * c]
+            data[key] = block[:, 0] if r * c == 1 else block.reshape(N, c, r).transpose(0, 2, 1) \
+                if c > 1 else block
+        return data
 
     def consistent_z(self, t: float, x, u=None) -> np.ndarray:
         """The algebraic unknowns that satisfy ``alg = 0`` at (t, x, u): one linear solve."""

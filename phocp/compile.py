@@ -17,8 +17,9 @@ import tempfile
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["compiled", "cache_dir", "compiler"]
+__all__ = ["compiled", "cache_dir", "compiler", "evaluate"]
 
 _WARNED: set = set()
 FLAGS = ("-O2", "-shared", "-fPIC")
@@ -71,3 +72,22 @@ def compiled(f: ca.Function, derivatives: bool = True) -> ca.Function:
                 return f
             os.replace(out, lib)
     return ca.external(f.name(), str(lib))
+
+
+def evaluate(f: ca.Function, *args) -> list[np.ndarray]:
+    """``f`` (dense inputs and outputs) on numpy arrays through CasADi's buffer interface,
+    which writes the results straight into numpy memory. Each argument and result is the
+    transpose of CasADi's column-major matrix: a C-ordered ``(columns, rows)`` array, so a
+    function mapped over N samples takes and returns ``(N, size)`` arrays."""
+    buf, trigger = f.buffer()
+    keep = [np.ascontiguousarray(np.reshape(a, f.size_in(i)[::-1]), dtype=float)
+            for i, a in enumerate(args)]
+    outs = [np.zeros(f.size_out(i)[::-1]) for i in range(f.n_out())]
+    for i, a in enumerate(keep):
+        if a.size:  # an unset argument reads as zeros
+            buf.set_arg(i, memoryview(a))
+    for i, o in enumerate(outs):
+        if o.size:
+            buf.set_res(i, memoryview(o))
+    trigger()
+    return outs

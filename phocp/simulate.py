@@ -26,7 +26,7 @@ import numpy as np
 
 from . import __version__
 from .assemble import System, assemble
-from .compile import compiled
+from .compile import compiled, evaluate
 from .model import Model
 from .result import Result
 
@@ -108,8 +108,25 @@ def _input_signal(system: System, inputs) -> ca.Function:
     return ca.Function("u_of", [t], [u], ["t"], ["u"])
 
 
+def _cached(system: System, key: tuple, use: bool, build):
+    """``build()``, kept in the system under ``key`` for the next run when ``use``."""
+    if not use:
+        return build()
+    if key not in system._cache:
+        system._cache[key] = build()
+    return system._cache[key]
+
+
 def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dict,
-                        u_of: ca.Function, compile: bool = False) -> ca.Function:
+                        u_of: ca.Function, compile: bool = False, cache: bool = False) -> ca.Function:
+    """An integrator over ``grid`` (from 0) whose time is shifted by its parameter; kept for
+    the next run when ``cache`` (the inputs are the model's own)."""
+    key = ("integrator", method, len(grid), float(grid[-1]), tuple(sorted(opts.items())), compile)
+    return _cached(system, key, cache, lambda: _build_integrator(system, method, grid, opts, u_of,
+                                                                 compile))
+
+
+def _build_integrator(system, method, grid, opts, u_of, compile) -> ca.Function:
     offset, tau = ca.SX.sym("t_offset"), ca.SX.sym("tau")
     d = system.dae if method == "idas" else system.explicit()
     exprs = [d["ode"], d["alg"]] if method == "idas" else [d["ode"]]
@@ -124,8 +141,10 @@ def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dic
         # the accelerations z follow from x (index 1); leaving them out of the error test
         # keeps IDAS from chasing their extrapolation error (hundreds of times fewer steps)
         opts = dict(opts, calc_ic=True, suppress_algebraic=True)
+    elif method == "cvodes":  # Adams for non-stiff dynamics: fixed-point corrector, no Jacobian
+        opts = dict(opts, linear_multistep_method="adams", nonlinear_solver_iteration="functional")
     else:
-        opts = dict(opts, linear_multistep_method="bdf" if method == "cvodes-bdf" else "adams")
+        opts = dict(opts, linear_multistep_method="bdf")
     return ca.integrator(method.replace("-", "_"), method.split("-")[0], dae, 0.0, grid, opts)
 
 
@@ -165,14 +184,15 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     per = min(n, max(1, int(round(segment / (t_final / n)))))
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": int(max_steps),
             "show_eval_warnings": False, "disable_internal_warnings": True}
-    u_of = _input_signal(system, inputs)
+    u_of, cache = _input_signal(system, inputs), not inputs
     x = np.array(system.x0 if x0 is None else x0, dtype=float).reshape(-1)
     if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
         raise ValueError(f"simulate: x0 must be {system.x0.size} finite numbers in the order of "
                          f"system.x_names, got shape {x.shape}")
     system.consistent_z(0.0, x, u_of(0.0))  # refuses a singular model before integrating
     if method == "auto":
-        method = _auto_method(system, x, np.array(u_of(0.0)).reshape(-1))
+        method = _cached(system, ("auto", x.tobytes()), cache,
+                         lambda: _auto_method(system, x, np.array(u_of(0.0)).reshape(-1)))
     xs = [x[:, None]]
     meta = {"model": system.name, "phocp_version": __version__, "method": method, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
@@ -183,12 +203,12 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if x.size == 0:  # nothing moves: the outputs are the same at every time
         xs, k = [np.zeros((0, n + 1))], n
     else:
-        F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile)
+        F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile, cache)
     try:
         while k < n:
             m = min(per, n - k)
             Fk = F if m == per else _shifted_integrator(system, method, grid[k:k + m + 1] - grid[k],
-                                                        opts, u_of, compile)
+                                                        opts, u_of, compile, cache)
             try:
                 if method == "idas":
                     r = Fk(x0=x, z0=system.consistent_z(grid[k], x, u_of(grid[k])), p=grid[k])
@@ -199,7 +219,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
                     error = exc
                     break
                 per = max(1, m // 8)  # keep what can be had: retry in shorter segments
-                F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile)
+                F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile, cache)
                 continue
             xs.append(np.array(r["xf"])[:, 1:])
             x = xs[-1][:, -1]
@@ -255,26 +275,8 @@ def _progress(show: bool | None, start: float, frac: float, name: str) -> None:
 
 
 def _collect(system: System, t, xs, u_of, meta, start, status, compile=False) -> Result:
-    """Outputs at the samples; the algebraic unknowns are solved afresh from each sampled
-    state (to round-off, not to the integrator's tolerance)."""
-    X = np.hstack(xs)[:, :len(t)]
-    N = X.shape[1]
-    U = np.array(u_of.map(N)(t.reshape(1, -1)))
-    if compile and system.z_explicit is not None:
-        Z = np.array(compiled(system.z_of(), False).map(N)(t.reshape(1, -1), X, U), dtype=float)
-    else:
-        Z = system.z_at(t, X, U)
-    outputs = compiled(system.outputs, False) if compile else system.outputs
-    Y = np.array(outputs.map(N)(t.reshape(1, -1), X, Z, U))
-    data = {"x": X.T, "z": Z.T, "u": U.T}
-    for key, (s, shape) in system.layout.items():
-        r, c = shape
-        block = Y[s:s + r * c, :]
-        if r * c == 1:
-            data[key] = block[0]
-        elif c == 1:
-            data[key] = block.T
-        else:
-            data[key] = block.reshape(c, r, N).transpose(2, 1, 0)
+    """Outputs at the samples (:meth:`System.sample`)."""
+    X = np.hstack(xs)[:, :len(t)].T
+    U = evaluate(u_of.map(len(t)), t)[0]
     meta = dict(meta, status=status, wall_time_s=time.perf_counter() - start)
-    return Result(t, data, meta)
+    return Result(t, system.sample(t, X, U, compile=compile), meta)

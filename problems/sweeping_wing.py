@@ -152,7 +152,7 @@ def run(mode: str, t_final: float):
            "yaw_increment_min_deg": float(np.degrees(inc.min())),
            "yaw_increment_max_deg": float(np.degrees(inc.max())),
            "yaw_final_deg": float(np.degrees(psi[-1])),
-           "yaw_monotonic_beats": bool(np.all(inc > 0) or np.all(inc < 0)),
+           "yaw_monotonic_beats": bool(np.all(inc > 1e-9) or np.all(inc < -1e-9)),  # rad per beat
            "com_drift_max_m": float(np.max(np.linalg.norm(com - com[0], axis=1))),
            "wall_time_s": res.meta["wall_time_s"]}
     return out, res

@@ -328,8 +328,7 @@ def _samples(tr, w: np.ndarray):
     Ug = np.concatenate([np.einsum("j,kjc->kc", u_end[:, 0], Uc), np.einsum("j,jc->c", u_end[:, 1], Uc[-1])[None]]) \
         if nu else np.zeros((N + 1, 0))
     tg = h * np.arange(N + 1)
-    z_of = sys.z_of()
-    Zg = np.array(z_of.map(N + 1)(tg.reshape(1, -1), XgF.T, Ug.T)).T.reshape(N + 1, nz)
+    Zg = sys.solve_z(tg, XgF, Ug)
     ts, xs, zs, us = [], [], [], []
     if tab.ends_on_root:
         ts.append(tg[:1]), xs.append(XgF[:1]), zs.append(Zg[:1]), us.append(Ug[:1])
@@ -359,12 +358,7 @@ def to_result(tr, w: np.ndarray, stats: SolveStats) -> Result:
     """The NLP solution ``w`` as a :class:`phocp.Result` under the model's names."""
     sys = tr.system
     t, X, Z, U = _samples(tr, w)
-    n = len(t)
-    Y = np.array(sys.outputs.map(n)(t.reshape(1, -1), X.T, Z.T, U.T))
-    data = {"x": X, "z": Z, "u": U}
-    for key, (s, (r, c)) in sys.layout.items():
-        block = Y[s:s + r * c, :]
-        data[key] = block[0] if r * c == 1 else (block.T if c == 1 else block.reshape(c, r, n).transpose(2, 1, 0))
+    data = sys.sample(t, X, U, Z)
     m = tr.method
     meta = {"model": tr.statement.model.name, "phocp_version": __version__,
             "method": f"direct collocation ({m.scheme}, N={m.N}, degree={m.degree})",
