@@ -1,10 +1,16 @@
-"""Cross-tool speed benchmark: phocp against MuJoCo (RK4) and Pinocchio + scipy (DOP853).
+"""Cross-tool speed benchmark: phocp against MuJoCo, Pinocchio and hand-written CasADi.
+
+MuJoCo integrates with RK4, Pinocchio with scipy's DOP853, and the hand-written baseline is
+the same dynamics written by hand in CasADi and integrated with CVODES.
 
 The same models (``benchmarks/models.py``: base_flapping, base_flapping with one wing 90
 degrees behind, and flexible wings of N = 1 ... 64 passive sections per side) are built in
-the three tools, checked to agree with phocp over 1.75 s (every body's pose to 1e-5), then
-timed simulating 20 s (zero gravity, free-flying body, output every 0.01 s, 2001 samples)
-at two error targets, 1e-6 and 1e-9.
+the tools (the hand-written CasADi model, ``handwritten.py``, exists for the two
+base_flapping models only), checked to agree with phocp over 1.75 s (MuJoCo and Pinocchio:
+every body's pose to 1e-5; the hand-written model, the same equations: every pose and the
+momentum to the tighter target, 1e-9, both at rtol 1e-12), then timed simulating 20 s
+(zero gravity, free-flying body, output every 0.01 s, 2001 samples) at two error targets,
+1e-6 and 1e-9.
 
 The error of a run is the worst of
   - the energy balance ``max |E(t) - E(0) - W(t)|`` over the peak kinetic energy
@@ -15,8 +21,10 @@ both on the output grid; the two scales come from one MuJoCo run (RK4, h = 2.5 m
 model, so every tool is measured against the same numbers.
 
 Settings searched (``runners.py`` says how each tool is driven): phocp rtol with
-atol = rtol*1e-4, method cvodes and idas (what "auto" picks is one of them); Pinocchio/scipy
-DOP853 rtol, atol = rtol*1e-4; MuJoCo the RK4 timestep 10 ms / 2^k. rtols step by sqrt(10).
+atol = rtol*1e-4, method cvodes and idas (what "auto" picks is one of them), compiled to C
+(``compile=True``; IDAS up to ``--compile-max-dof``); Pinocchio/scipy DOP853 rtol, atol = rtol*1e-4; MuJoCo the RK4 timestep
+10 ms / 2^k; hand-written CasADi CVODES Adams rtol, atol = rtol*1e-4, with a fixed-point
+and with a Newton corrector, its right-hand side compiled to C. rtols step by sqrt(10).
 For each tool, method and target the *loosest* setting whose error is under the target is
 found: on the two base models by sweeping every setting from the loosest on (these give the
 accuracy-vs-time curves), on the flexible wings by walking from a guess (the previous N's
@@ -26,17 +34,22 @@ cheapest run, extrapolated from the last two N, would pass the cap at the next N
 run per target there (timeout 3x the cap) or, beyond that, is skipped (noted in the row).
 Search runs go in a forked child with a hard timeout.
 
-Timing: the chosen settings (phocp: the candidate of each method, the faster one is
-reported) are run again in this process, median of ``--repeat`` runs interleaved tool by
+Timing: the chosen settings (phocp and the hand-written model: the candidate of each
+method, the faster one is reported) are run again in this process, median of ``--repeat`` runs interleaved tool by
 tool; a run longer than 8 s is not repeated and its search run is its timing (noted).
-Setup (phocp's assemble and first call, MuJoCo's compile, Pinocchio's model) is reported
-separately. One thread per tool (OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set).
+Setup (phocp's assemble and first call, which compiles the C, MuJoCo's compile,
+Pinocchio's model, the hand-written model's build and C compile) is reported separately;
+phocp's disk cache of compiled models is pointed at a fresh temporary directory for the
+run (``$PHOCP_CACHE``), so its first call pays for the compiler as a new model would.
+One thread per tool (OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set).
 
     python benchmarks/compare.py            # the full benchmark (about 15 min on 2 cores)
-    python benchmarks/compare.py --quick    # 2 s horizon, 1 repeat, N in (1, 2): under a minute
+    python benchmarks/compare.py --quick --out /tmp/bench   # 2 s horizon, 1 repeat, N in (1, 2)
 
-Writes results/benchmarks/summary.json (``rows``: one per model, tool and target),
-table.md, accuracy_vs_time.png and time_vs_n.png.
+Writes summary.json (``rows``: one per model, tool and target), table.md,
+accuracy_vs_time.png and time_vs_n.png to ``--out`` (default results/benchmarks/; with
+``--quick``, phocp_bench_quick in the temporary directory, so a quick run never replaces
+the full results).
 """
 from __future__ import annotations
 
@@ -49,7 +62,9 @@ import argparse
 import json
 import multiprocessing as mp
 import platform
+import shutil
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -63,10 +78,12 @@ import models  # noqa: E402
 import runners  # noqa: E402
 
 TARGETS = (1e-6, 1e-9)
-TOOLS = ("phocp", "mujoco", "pinocchio")
+TOOLS = ("phocp", "mujoco", "pinocchio", "casadi")
 T_CHECK = 1.75          # agreement horizon: wings at full stroke
 AGREE_TOL = 1e-5        # body poses (entries of H) must agree to this before timing
 RTOLS = [10 ** (-e / 2) for e in range(8, 27)]             # 1e-4 ... 1e-13
+COMPILE_MAX_DOF = 40    # phocp's IDAS compiles up to flex_16: the DAE's Jacobian makes flex_32's
+                        # C 28 MB, minutes and GBs of RAM for gcc -O2 (CVODES compiles always)
 TIMESTEPS = [0.01 / 2 ** k for k in range(0, 9)]            # 1e-2 ... 3.9e-5
 
 
@@ -82,6 +99,8 @@ def _execute(sim, setting: dict, t_final: float, finish: bool = True) -> runners
         r = sim.run(setting["rtol"], setting["method"], t_final=t_final)
     elif sim.tool == "mujoco":
         r = sim.run(setting["timestep"], t_final=t_final)
+    elif sim.tool == "casadi":
+        r = sim.run(setting["rtol"], setting["method"], t_final=t_final)
     else:
         r = sim.run(setting["rtol"], t_final=t_final)
     return sim.finish(r) if finish else r
@@ -155,19 +174,36 @@ def agreement(sims: dict, args) -> dict:
     peak_k = float(np.max(ref.K))
     scale_p = float(np.max(np.abs(ref.P_body)))
     out["body_moved"] = float(np.max(np.abs(ref.H_body - ref.H_body[0])))
-    for tool, setting in (("mujoco", {"timestep": 5e-4}), ("pinocchio", {"rtol": 1e-8})):
+    tight = None    # the hand-written model has phocp's equations: compared much closer
+    for tool, setting in (("mujoco", {"timestep": 5e-4}), ("pinocchio", {"rtol": 1e-8}),
+                          ("casadi", {"method": "adams-functional", "rtol": 1e-12})):
+        if tool not in sims:
+            continue
+        base, tol, checked = ref, AGREE_TOL, ("body_pose", "all_poses_end")
+        if tool == "casadi":
+            if tight is None:
+                tight = run_limited(ph_sim, {"method": "cvodes", "rtol": 1e-12}, T_CHECK,
+                                    args.max_run_s * 2)
+            if not tight.ok:
+                out["tools"][tool] = {"ok": False, "message": "phocp's rtol 1e-12 reference "
+                                      f"did not finish: {tight.message}"}
+                continue
+            base, tol = tight, min(TARGETS)
+            checked = ("body_pose", "all_poses_end", "momentum", "momentum_end")
         r = run_limited(sims[tool], setting, T_CHECK, args.max_run_s * 2)
         if not r.ok:
             out["tools"][tool] = {"ok": False, "message": f"agreement run did not finish: {r.message}"}
             continue
-        d = {"setting": setting,
-             "body_pose": float(np.max(np.abs(r.H_body - ref.H_body))),
-             "all_poses_end": float(max(np.max(np.abs(r.H_final[b] - ref.H_final[b]))
-                                        for b in ref.H_final)),
-             "energy": float(np.max(np.abs(r.E - ref.E)) / peak_k),
-             "work": float(np.max(np.abs(r.W - ref.W)) / peak_k),
-             "momentum": float(np.max(np.abs(r.P - ref.P)) / scale_p)}
-        d["ok"] = d["body_pose"] <= AGREE_TOL and d["all_poses_end"] <= AGREE_TOL
+        d = {"setting": setting, "reference": base.setting,
+             "body_pose": float(np.max(np.abs(r.H_body - base.H_body))),
+             "all_poses_end": float(max(np.max(np.abs(r.H_final[b] - base.H_final[b]))
+                                        for b in base.H_final)),
+             "energy": float(np.max(np.abs(r.E - base.E)) / peak_k),
+             "work": float(np.max(np.abs(r.W - base.W)) / peak_k),
+             "momentum": float(np.max(np.abs(r.P - base.P)) / scale_p),
+             "momentum_end": float(np.max(np.abs(r.P[-1] - base.P[-1])) / scale_p),
+             "tolerance": tol, "checked": list(checked)}
+        d["ok"] = all(d[k] <= tol for k in checked)
         out["tools"][tool] = d
     return out
 
@@ -177,6 +213,8 @@ def settings_for(tool: str, sim, args) -> list[dict]:
         return [{"method": m, "rtol": r} for m in phocp_methods(sim) for r in args.rtols]
     if tool == "pinocchio":
         return [{"rtol": r} for r in args.rtols]
+    if tool == "casadi":
+        return [{"method": m, "rtol": r} for m in sim.METHODS for r in args.rtols]
     return [{"timestep": h} for h in args.timesteps]
 
 
@@ -186,7 +224,7 @@ def _default_index(tool: str, group: list[dict], target: float) -> int:
     if tool == "mujoco":
         k = int(np.ceil(np.log2((1e-5 / target) ** 0.25)))
     else:
-        want = target / (30.0 if tool == "phocp" else 3.0)
+        want = target / (30.0 if tool in ("phocp", "casadi") else 3.0)
         k = int(np.argmin([abs(np.log(s["rtol"] / want)) for s in group]))
     return int(np.clip(k, 0, len(group) - 1))
 
@@ -301,7 +339,8 @@ def _fmt_setting(s: dict) -> str:
     if "timestep" in s:
         return f"RK4 h={s['timestep']:.3g}"
     m = s.get("method", "DOP853")
-    return f"{m} rtol={s['rtol']:.1e}"
+    c = " C" if s.get("compile") or s.get("codegen") else ""
+    return f"{m}{c} rtol={s['rtol']:.1e}"
 
 
 def bench_model(spec, args) -> dict:
@@ -309,8 +348,15 @@ def bench_model(spec, args) -> dict:
         + (f", chain frequencies {spec.info['chain_freq_hz'][0]:.3g}-"
            f"{spec.info['chain_freq_hz'][1]:.3g} Hz" if "chain_freq_hz" in spec.info else "")
         + ")")
-    sims = {t: runners.TOOLS[t](spec) for t in TOOLS if t in args.tools}
+    compile_c = spec.info.get("dof", 0) <= args.compile_max_dof
+    sims = {t: (runners.PhocpSim(spec, compile_idas=compile_c) if t == "phocp" else runners.TOOLS[t](spec))
+            for t in TOOLS if t in args.tools
+            and (t != "casadi" or runners.CasadiSim.supports(spec))}
     setup = {t: s.setup_s for t, s in sims.items()}
+    if "phocp" in sims:
+        setup["phocp_compiled"] = compile_c
+    if "casadi" in sims:
+        setup["casadi_compile"] = sims["casadi"].compile_s
     if "phocp" in sims:
         for m in phocp_methods(sims["phocp"]):
             if ("phocp", m) not in args.skip.get(spec.name, {}):
@@ -464,33 +510,45 @@ def _cell(row) -> str:
 def table(results: list[dict], args) -> str:
     lines = [f"Wall time to simulate {args.t_final:g} s (output every 0.01 s), median of up to "
              f"{args.repeat} interleaved runs; in brackets the error reached and the setting. "
-             "Ratios: the other tool's time over phocp's (both reaching the target).", "",
-             "| model | target | phocp | MuJoCo (RK4) | Pinocchio + scipy (DOP853) | MuJoCo / phocp | Pinocchio / phocp |",
-             "|---|---|---|---|---|---|---|"]
+             "Ratios: the other tool's time over phocp's (both reaching the target). "
+             "phocp and the hand-written CasADi model run compiled C (\"C\"); the hand-written "
+             "model exists for the two base_flapping models only.", "",
+             "| model | target | phocp | MuJoCo (RK4) | Pinocchio + scipy (DOP853) "
+             "| hand-written CasADi + CVODES | MuJoCo / phocp | Pinocchio / phocp | casadi / phocp |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for res in results:
         by = {(r["tool"], r["error_target"]): r for r in res["rows"]}
         for target in args.targets:
-            p, m, q = (by.get((t, target)) for t in TOOLS)
+            p, m, q, c = (by.get((t, target)) for t in TOOLS)
 
             def ratio(o):
                 if not (o and p and o["wall_s"] and p["wall_s"] and o["reached"] and p["reached"]):
                     return "-"
                 return f"{o['wall_s'] / p['wall_s']:.1f}x"
             lines.append(f"| {res['spec'].name} | {target:.0e} | {_cell(p)} | {_cell(m)} | "
-                         f"{_cell(q)} | {ratio(m)} | {ratio(q)} |")
-    lines += ["", "Setup, not in the times above (s):"]
-    lines += ["", "| model | phocp assemble | phocp first call | MuJoCo compile | Pinocchio build |",
-              "|---|---|---|---|---|"]
+                         f"{_cell(q)} | {_cell(c)} | {ratio(m)} | {ratio(q)} | {ratio(c)} |")
+
+    def num(v, digits):
+        return "-" if v is None else f"{v:.{digits}f}"
+    lines += ["", "Setup, not in the times above (s); phocp's first call compiles its C "
+              "(an empty disk cache):"]
+    lines += ["", "| model | phocp assemble | phocp first call | MuJoCo compile | Pinocchio build "
+              "| hand-written build | hand-written C compile |",
+              "|---|---|---|---|---|---|---|"]
     for res in results:
         s = res["setup_s"]
         first = ", ".join(f"{k.rsplit('_', 1)[1]} {v:.3f}" for k, v in s.items()
                           if k.startswith("phocp_first_call"))
-        lines.append(f"| {res['spec'].name} | {s.get('phocp', float('nan')):.3f} | {first} | "
-                     f"{s.get('mujoco', float('nan')):.4f} | {s.get('pinocchio', float('nan')):.4f} |")
+        if not s.get("phocp_compiled", True):
+            first += " (idas not compiled: over --compile-max-dof)"
+        lines.append(f"| {res['spec'].name} | {num(s.get('phocp'), 3)} | {first} | "
+                     f"{num(s.get('mujoco'), 4)} | {num(s.get('pinocchio'), 4)} | "
+                     f"{num(s.get('casadi'), 4)} | {num(s.get('casadi_compile'), 3)} |")
     return "\n".join(lines) + "\n"
 
 
-COLORS = {"phocp": "tab:blue", "mujoco": "tab:orange", "pinocchio": "tab:green"}
+COLORS = {"phocp": "tab:blue", "mujoco": "tab:orange", "pinocchio": "tab:green",
+          "casadi": "tab:red"}
 
 
 def plots(results: list[dict], args, out: Path) -> None:
@@ -509,12 +567,12 @@ def plots(results: list[dict], args, out: Path) -> None:
             pts = [p for p in pts if p["ok"]]
             groups = {}
             for p in pts:
-                groups.setdefault(p["setting"].get("method", tool) if tool == "phocp" else tool,
-                                  []).append(p)
+                groups.setdefault(p["setting"].get("method", tool)
+                                  if tool in ("phocp", "casadi") else tool, []).append(p)
             for g, gp in groups.items():
                 gp = sorted(gp, key=lambda p: p.get("index", 0))
-                style = "--" if g == "idas" else "-"
-                label = f"phocp {g}" if tool == "phocp" else tool
+                style = "--" if g in ("idas", "adams-newton") else "-"
+                label = f"{tool} {g}" if tool in ("phocp", "casadi") else tool
                 ax.loglog([p["wall_s"] for p in gp], [max(p["error"], 1e-16) for p in gp],
                           style, marker="o", ms=3, color=COLORS[tool], label=label, alpha=0.8)
         for row in res["rows"]:
@@ -585,9 +643,18 @@ def main(argv=None) -> dict:
     p.add_argument("--ns", type=int, nargs="*", default=None, help="flexible-wing N values")
     p.add_argument("--max-run-s", type=float, default=None, help="time cap of one search run")
     p.add_argument("--tools", nargs="*", default=list(TOOLS))
-    p.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    p.add_argument("--compile-max-dof", type=int, default=COMPILE_MAX_DOF,
+                   help="phocp's IDAS runs compiled C on models of at most this many DOF, "
+                        f"CasADi's virtual machine above (default {COMPILE_MAX_DOF}: up to "
+                        "flex_16; CVODES always runs compiled)")
+    p.add_argument("--out", default=None,
+                   help="output directory (default results/benchmarks; with --quick, "
+                        "phocp_bench_quick in the temporary directory)")
     args = p.parse_args(argv)
     quick = args.quick
+    if args.out is None:
+        args.out = str(Path(tempfile.gettempdir()) / "phocp_bench_quick" if quick
+                       else ROOT / "results" / "benchmarks")
     args.t_final = 2.0 if quick else runners.T_FINAL
     args.repeat = args.repeat or (1 if quick else 5)
     args.ns = args.ns if args.ns is not None else ([1, 2] if quick else [1, 2, 4, 8, 16, 32, 64])
@@ -599,6 +666,9 @@ def main(argv=None) -> dict:
     args.skip, args.single, args.history, args.hints = {}, {}, {}, {}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    # phocp's first call compiles its C as for a model it has never seen (module docstring)
+    fresh_cache = tempfile.mkdtemp(prefix="phocp-bench-cache-")
+    os.environ["PHOCP_CACHE"] = fresh_cache
 
     import mujoco
     import pinocchio
@@ -634,6 +704,7 @@ def main(argv=None) -> dict:
                                       "agreement": res["agreement"], "scales": res["scales"],
                                       "search": res["search"]} for res in results},
         "total_s": time.perf_counter() - t_start}
+    shutil.rmtree(fresh_cache, ignore_errors=True)
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=_jsonable))
     tab = table(results, args)
     (out / "table.md").write_text(tab)

@@ -1,12 +1,17 @@
-"""One :class:`~models.Spec`, three simulators, one output: a :class:`Run`.
+"""One :class:`~models.Spec`, four simulators, one output: a :class:`Run`.
 
 Every runner integrates the spec from t = 0 to ``t_final`` and samples it every ``dt``.
 ``wall_s`` times only that (phocp: the ``phocp.simulate`` call, which also evaluates all of
 phocp's outputs; MuJoCo: the stepping loop, copying the state at each sample; Pinocchio:
-``solve_ivp``). Building the model (``setup_s``) and turning the samples into energies and
-momenta (:meth:`Run.finish`, not timed) are separate.
+``solve_ivp``; hand-written CasADi: the CVODES integrator's call and its states as numpy,
+no outputs). Building the model (``setup_s``), compiling it (phocp's first call, the
+hand-written model's ``compile_s``) and turning the samples into energies and momenta
+(:meth:`Run.finish`, not timed) are separate.
 
-- phocp: ``phocp.simulate(system, t_final, dt, rtol, atol=rtol*1e-4, method)``.
+- phocp: ``phocp.simulate(system, t_final, dt, rtol, atol=rtol*1e-4, method, compile=True)``:
+  the integrators run C compiled from the model (``phocp.compile``, cached on disk; the
+  first call, which compiles, is :meth:`PhocpSim.warm`, reported apart). phocp keeps an
+  integrator per System and setting, so only a setting's first run builds one.
 - MuJoCo (``mujoco``): RK4 at a fixed timestep. The prescribed joints follow their closed-form
   acceleration through the torque computed in the control callback (called at every RK4
   stage), from the full equations with the base and passive rows unactuated:
@@ -20,6 +25,12 @@ momenta (:meth:`Run.finish`, not timed) are separate.
   The right-hand side: ``b = rnea(q, v, [0, qdd_P, 0])``, ``M = crba(q)``; the base and
   passive accelerations solve ``M_UU a_U = tau_U - b_U`` (Cholesky), the prescribed torque
   is ``M_PU a_U + b_P``. ``solve_ivp`` DOP853 at rtol, atol = rtol*1e-4.
+- casadi (hand-written, base_flapping and base_flapping_roll only): the equations written
+  out in CasADi SX (``handwritten.py``: quaternion, position, body twist and drive work;
+  the body's twist rate from the composite inertia), C generated and compiled once
+  (``compile_s``), ``casadi.integrator("cvodes")`` Adams at rtol, atol = rtol*1e-4 on the
+  output grid, with a fixed-point or a Newton corrector (the setting's ``method``). Like
+  phocp it keeps its integrator per setting.
 
 Energy: kinetic + spring potential; work: drives plus dampers. Momentum: the tree's total
 spatial momentum in the world frame (angular about the world origin, linear).
@@ -72,25 +83,35 @@ class Run:
 class PhocpSim:
     tool = "phocp"
 
-    def __init__(self, spec: Spec):
+    def __init__(self, spec: Spec, compile_idas: bool = True):
         self.spec = spec
+        self.compile_idas = compile_idas
         t0 = time.perf_counter()
         self.system = ph.assemble(phocp_model(spec))
         self.setup_s = time.perf_counter() - t0
         self.nz = len(self.system.z_names)
 
     def warm(self, method: str) -> float:
-        """Build what phocp caches on first use (the explicit form for CVODES); seconds."""
+        """Build what phocp caches on first use (the explicit form for CVODES) and compile
+        the method's dynamics and the output functions to C (unless phocp's disk cache has
+        them); seconds."""
         t0 = time.perf_counter()
-        ph.simulate(self.system, 0.02, 0.01, rtol=1e-6, atol=1e-10, method=method)
+        ph.simulate(self.system, 0.02, 0.01, rtol=1e-6, atol=1e-10, method=method,
+                    compile=self.compiles(method))
         return time.perf_counter() - t0
 
+    def compiles(self, method: str) -> bool:
+        """CVODES always runs compiled C (its dynamics alone); IDAS, whose C holds the DAE's
+        Jacobian too, only where ``compile_idas``."""
+        return method != "idas" or self.compile_idas
+
     def run(self, rtol: float, method: str = "auto", t_final=T_FINAL, dt=DT) -> Run:
-        setting = {"method": method, "rtol": rtol, "atol": rtol * 1e-4}
+        setting = {"method": method, "rtol": rtol, "atol": rtol * 1e-4,
+                   "compile": self.compiles(method)}
         t0 = time.perf_counter()
         try:
             res = ph.simulate(self.system, t_final, dt, rtol=rtol, atol=rtol * 1e-4,
-                              method=method, progress=False)
+                              method=method, progress=False, compile=self.compiles(method))
         except ph.SimulationError as exc:
             wall = time.perf_counter() - t0
             return Run(self.tool, self.spec.name, setting, wall, np.zeros(0), ok=False,
@@ -378,4 +399,63 @@ class PinocchioSim:
         return r
 
 
-TOOLS = {"phocp": PhocpSim, "mujoco": MujocoSim, "pinocchio": PinocchioSim}
+# ---------------------------------------------------------------------------------------
+# hand-written CasADi + CVODES
+# ---------------------------------------------------------------------------------------
+class CasadiSim:
+    tool = "casadi"
+    METHODS = {"adams-functional": "functional", "adams-newton": "newton"}
+
+    @staticmethod
+    def supports(spec: Spec) -> bool:
+        """Written by hand for a body with prescribed wings (the two base_flapping models)."""
+        from handwritten import check
+        try:
+            check(spec)
+        except ValueError:
+            return False
+        return True
+
+    def __init__(self, spec: Spec, codegen: bool = True):
+        from handwritten import Handwritten
+        self.spec, self.codegen = spec, codegen
+        t0 = time.perf_counter()
+        self.model = Handwritten(spec)
+        self.setup_s = time.perf_counter() - t0
+        self.compile_s = self.model.compile() if codegen else 0.0
+        self._integrators = {}
+
+    def run(self, rtol: float, method: str = "adams-functional", t_final=T_FINAL,
+            dt=DT) -> Run:
+        n = int(round(t_final / dt))
+        grid = np.linspace(0, n * dt, n + 1)
+        setting = {"method": method, "rtol": rtol, "atol": rtol * 1e-4, "codegen": self.codegen}
+        t0 = time.perf_counter()
+        key = (method, rtol, n, float(grid[-1]))
+        try:
+            if key not in self._integrators:
+                self._integrators[key] = self.model.integrator(
+                    grid, rtol, rtol * 1e-4, self.codegen, self.METHODS[method])
+            xf = self._integrators[key](x0=self.model.x0)["xf"].full()   # numbers, as phocp's
+        except RuntimeError as exc:
+            return Run(self.tool, self.spec.name, setting, time.perf_counter() - t0,
+                       np.zeros(0), ok=False, message=str(exc).strip().splitlines()[-1][:200])
+        wall = time.perf_counter() - t0
+        X = np.vstack([self.model.x0, xf.T])
+        return Run(self.tool, self.spec.name, setting, wall, grid, raw=X)
+
+    def finish(self, r: Run) -> Run:
+        if not r.ok:
+            return r
+        s = self.model.sample(r.t, r.raw)
+        root = self.spec.bodies[0].name
+        r.K, r.W, r.P, r.P_body = s["K"], s["W"], s["P"], s["P_body"]
+        r.E = r.K                       # zero gravity, no springs
+        r.H_body = s[f"H:{root}"]
+        r.H_final = {b.name: s[f"H:{b.name}"][-1] for b in self.spec.bodies}
+        r.raw = None
+        return r
+
+
+TOOLS = {"phocp": PhocpSim, "mujoco": MujocoSim, "pinocchio": PinocchioSim,
+         "casadi": CasadiSim}

@@ -390,10 +390,11 @@ def assemble(model: Model) -> System:
 
     z_explicit = None if v.motors else _articulated(links, A, J, bias, own, effort, dynamic, v)
 
-    # work done on the model by drives and external wrenches, integrated under error control
-    work_drive = {i: v.state(f"work:{i if isinstance(i, str) else links[i].name}", 1, 0.0, P)
-                  for i, P in drive_power.items()}
-    work_ext = {b: v.state(f"work_ext:{b}", 1, 0.0, sum(Ps)) for b, Ps in ext_power.items()}
+    # the power of each drive and external wrench, and the work they do on the model: one
+    # state, integrated under error control (a state per drive costs steps and vector length)
+    powers = {f"power/{i if isinstance(i, str) else links[i].name}": P for i, P in drive_power.items()}
+    powers.update({f"power_ext/{b}": sum(Ps) for b, Ps in ext_power.items()})
+    work = v.state("work:total", 1, 0.0, sum(powers.values(), ca.SX(0))) if powers else ca.SX(0)
 
     x = ca.vertcat(*[s for _, s in v.x])
     z, u, alg = _vcat(v.z), _vcat(v.u), _vcat(alg)
@@ -433,18 +434,16 @@ def assemble(model: Model) -> System:
     i_root = next(i for i, L in enumerate(links) if L.name == root.name)
     if not links[i_root].free_flyer:  # the stand's wrench on the parent, parent frame
         out("reaction", W[i_root])
-    for i, s in work_drive.items():
-        out(f"work/{i if isinstance(i, str) else links[i].name}", s)
+    for key, P in powers.items():
+        out(key, P)
     for name, outs in motor_outs.items():
         for key, expr in outs.items():
             out(f"motor/{name}/{key}", expr)
     out("stored", stored_total)
-    for b, s in work_ext.items():
-        out(f"work_ext/{b}", s)
     out("kinetic", kin_total)
     out("potential", pot_total + sum((potential_joint[i] for i in potential_joint if links[i].stand),
                                      ca.SX(0)))
-    out("work", sum(work_drive.values(), ca.SX(0)) + sum(work_ext.values(), ca.SX(0)))
+    out("work", work)
     outputs = ca.Function("outputs", [t, x, z, u], [ca.vertcat(*ys)], ["t", "x", "z", "u"], ["y"])
     M = ca.jacobian(alg, z)
     b = ca.substitute(alg, z, ca.DM.zeros(z.shape))

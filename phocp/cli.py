@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import pkgutil
+import shutil
 import sys
+from pathlib import Path
 
 __all__ = ["main", "problems", "gallery"]
 
@@ -60,30 +62,51 @@ def main(argv=None) -> int:
         if args.all:
             print(f"== {name}", flush=True)
         try:
-            importlib.import_module(f"phocp.problems.{name}").main(rest)
+            _run(name, rest)
         except (Exception, KeyboardInterrupt) as exc:
             if getattr(exc, "result", None) is None:  # not a run that failed with what it had
                 raise
-            kept = _keep_partial(exc, name, rest)
-            print(f"phocp run {name}: {exc}\n  what was computed is saved in {kept}", file=sys.stderr)
+            print(f"phocp run {name}: {exc}\n  what was computed is saved in {exc.kept}",
+                  file=sys.stderr)
             if isinstance(exc, KeyboardInterrupt):
                 return 130
             failed.append(name)
     return 1 if failed else 0
 
 
-def _keep_partial(exc, name: str, rest: list[str]):
-    """Save the result a failed or interrupted run kept, next to where the run writes."""
-    from pathlib import Path
-    out = Path(rest[rest.index("--out") + 1]) if "--out" in rest[:-1] else Path("results") / name
-    return exc.result.save(out / "partial")
+def _run(name: str, rest: list[str]) -> Path:
+    """Run problem ``name`` into a fresh directory beside its output directory and put it in
+    place only when the run is complete, so a failed or interrupted run never leaves a
+    half-written ``results/NAME/``: what it wrote, and the result it kept, go to
+    ``NAME.failed/`` instead (the exception's ``kept``)."""
+    i = rest.index("--out") if "--out" in rest[:-1] else None
+    out = Path(rest[i + 1]) if i is not None else Path("results") / name
+    rest = rest[:i] + rest[i + 2:] if i is not None else rest
+    stage, old, failed = (out.with_name(f"{p}{out.name}{s}") for p, s in
+                          ((".", ".incoming"), (".", ".old"), ("", ".failed")))
+    for d in (stage, old):
+        shutil.rmtree(d, ignore_errors=True)
+    stage.mkdir(parents=True)
+    try:
+        importlib.import_module(f"phocp.problems.{name}").main([*rest, "--out", str(stage)])
+    except (Exception, KeyboardInterrupt) as exc:
+        if getattr(exc, "result", None) is not None:
+            exc.result.save(stage / "partial")
+        shutil.rmtree(failed, ignore_errors=True)
+        stage.rename(failed)
+        exc.kept = failed
+        raise
+    if out.exists():
+        out.rename(old)
+    stage.rename(out)
+    shutil.rmtree(old, ignore_errors=True)
+    return out
 
 
 def gallery(results="results", names=None) -> str:
     """The README's gallery: a row per problem with its animation, thesis section and the
     headline figure of its committed summary (each script's ``THESIS`` and ``headline``)."""
     import json
-    from pathlib import Path
     rows = ["| problem | | thesis | headline (from `results/NAME/summary.json`) |", "|---|---|---|---|"]
     for name in (problems() if names is None else names):
         mod = importlib.import_module(f"phocp.problems.{name}")
@@ -98,17 +121,15 @@ def gallery(results="results", names=None) -> str:
 
 
 def _animate(result_dir: str, frames: int) -> int:
-    from pathlib import Path
 
     from . import viz
     from .result import load_result
+    viz.use_backend(False)
     try:
-        res = load_result(result_dir)
+        out = viz.animate(load_result(result_dir), Path(result_dir) / "animation.gif", frames=frames)
     except (FileNotFoundError, ValueError) as exc:
         print(f"phocp animate: {exc}", file=sys.stderr)
         return 2
-    viz.use_backend(False)
-    out = viz.animate(res, Path(result_dir) / "animation.gif", frames=frames)
     print(f"wrote {out}")
     return 0
 

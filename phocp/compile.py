@@ -44,13 +44,19 @@ def _note(message: str) -> None:
         print(f"phocp: {message}", file=sys.stderr)
 
 
-def compiled(f: ca.Function, derivatives: bool = True) -> ca.Function:
+def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> ca.Function:
     """``f`` as a compiled external function (with its Jacobian when ``derivatives``, which
-    integrators and Newton iterations ask for), from the cache when it is there."""
+    integrators and Newton iterations ask for), from the cache when it is there.
+
+    ``stand_in``: compile ``f`` alone and let finite differences stand in for derivatives
+    that are asked for but never evaluated (CVODES's fixed-point corrector builds a
+    Jacobian function at set-up and never calls it). The Jacobian of a large tree's
+    dynamics is dense, and compiling it dominates (minutes for 64 bodies)."""
     cc = compiler()
     if cc is None:
         _note("no C compiler found ($CC, cc, gcc): running CasADi's virtual machine instead")
         return f
+    derivatives = derivatives and not stand_in
     key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
                          .encode()).hexdigest()[:20]
     name = f"{f.name()}_{key}"
@@ -71,7 +77,7 @@ def compiled(f: ca.Function, derivatives: bool = True) -> ca.Function:
                       f"running CasADi's virtual machine instead")
                 return f
             os.replace(out, lib)
-    return ca.external(f.name(), str(lib))
+    return ca.external(f.name(), str(lib), {"enable_fd": True} if stand_in else {})
 
 
 def evaluate(f: ca.Function, *args) -> list[np.ndarray]:

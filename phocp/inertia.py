@@ -5,15 +5,26 @@ the body frame and whose rotational inertia about the frame's origin is ``J_o``;
 momentum of a body moving with twist T is ``G @ T``. Every shape below is centred on its
 centre of mass with its axes along the body frame's; :func:`shift`, :func:`rotate` and
 :func:`transform` move it. ``axis`` arguments are one of ``"x"``, ``"y"``, ``"z"``.
+
+A shape's G is an :class:`Inertia`: a plain 6x6 ndarray in every computation that also
+remembers the :class:`Solid` it was built from, so that a body is drawn as its cylinder or
+plate without saying so twice. ``shift``, ``rotate``, ``transform`` and :func:`combine` move
+the solids along with G; any other arithmetic (``G1 + G2``, ``2 * G``, ``np.copy``) returns a
+plain array, which is drawn as the box of the same inertia. ``solids(G)`` reads them.
 """
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import lie
 
 __all__ = ["massless", "point", "sphere", "cylinder", "box", "rod", "plate", "ellipsoid", "from_parts",
-           "shift", "rotate", "transform", "mass", "com", "rotational", "check"]
+           "combine", "shift", "rotate", "transform", "mass", "com", "rotational", "check",
+           "Solid", "Inertia", "solids", "SOLID_KINDS"]
+
+SOLID_KINDS = ("box", "plate", "ellipsoid", "cylinder", "rod", "point")
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -22,6 +33,86 @@ def _axis(name: str, arg: str) -> int:
     if name not in _AXES:
         raise ValueError(f"{arg}={name!r}: expected one of 'x', 'y', 'z'")
     return _AXES[name]
+
+
+@dataclass(frozen=True, eq=False)
+class Solid:
+    """A shape to draw a body as: ``kind`` one of :data:`SOLID_KINDS`, ``size`` its full
+    extents along its own x, y, z (a cylinder's or rod's axis is its z; a plate has size 0
+    along its normal), ``pose`` ``H_b_s``, the pose of its centre and axes in the body frame."""
+    kind: str
+    size: tuple[float, float, float]
+    pose: np.ndarray = field(default_factory=lambda: np.eye(4))
+
+    def seen_from(self, H_a_b) -> "Solid":
+        """The same solid described in frame b, given ``H_a_b`` (pose of b in the current frame a)."""
+        return Solid(self.kind, self.size, lie.H_inv(np.asarray(H_a_b, dtype=float)) @ self.pose)
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "size": [float(v) for v in self.size],
+                "pose": np.asarray(self.pose, float).tolist()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Solid":
+        return cls(d["kind"], tuple(d["size"]), np.asarray(d["pose"], dtype=float))
+
+
+class Inertia(np.ndarray):
+    """A 6x6 G that carries the solids it was built from (``G.solids``). Copies keep them;
+    indexing, ufuncs, ``@`` and numpy functions return plain arrays; writing into it drops them."""
+
+    def __new__(cls, G, solids=()):
+        obj = np.array(G, dtype=float).view(cls)
+        obj.solids = tuple(solids)
+        return obj
+
+    def __array_finalize__(self, obj):
+        self.solids = getattr(obj, "solids", ()) if self.shape == (6, 6) else ()
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        if "out" in kwargs:
+            kwargs["out"] = _plain(kwargs["out"])
+        return getattr(ufunc, method)(*_plain(inputs), **kwargs)
+
+    def __array_function__(self, func, types, args, kwargs):
+        return func(*_plain(args), **_plain(kwargs))
+
+    def __getitem__(self, key):
+        return self.view(np.ndarray)[key]
+
+    def __setitem__(self, key, value):
+        self.solids = ()
+        super().__setitem__(key, value)
+
+    def __reduce__(self):
+        return (Inertia, (np.asarray(self), self.solids))
+
+
+def _plain(x):
+    """x with every Inertia in it (also inside tuples, lists, dicts) seen as a plain ndarray."""
+    if isinstance(x, Inertia):
+        return x.view(np.ndarray)
+    if isinstance(x, (tuple, list)):
+        return type(x)(_plain(v) for v in x)
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    return x
+
+
+def solids(G) -> tuple[Solid, ...]:
+    """The solids G was built from, in its frame (empty for a raw matrix)."""
+    return getattr(G, "solids", ())
+
+
+def _carry(G, solids_: list) -> np.ndarray:
+    return Inertia(G, solids_) if solids_ else np.asarray(G, dtype=float)
+
+
+def _along(axis: int) -> np.ndarray:
+    """Pose whose z axis is the body's ``axis`` (a cyclic permutation, so a proper rotation)."""
+    H = np.eye(4)
+    H[:3, :3] = np.roll(np.eye(3), axis - 2, axis=0)
+    return H
 
 
 def from_parts(m: float, J_c=None, r=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -49,24 +140,25 @@ def massless() -> np.ndarray:
 
 def point(m: float) -> np.ndarray:
     """A point mass at the frame origin: no rotational inertia."""
-    return _principal(m, (0, 0, 0))
+    return Inertia(_principal(m, (0, 0, 0)), [Solid("point", (0.0, 0.0, 0.0))])
 
 
 def sphere(m: float, radius: float) -> np.ndarray:
     """Solid sphere: ``2/5 m r^2`` about every axis."""
-    return _principal(m, [0.4 * m * radius ** 2] * 3)
+    return Inertia(_principal(m, [0.4 * m * radius ** 2] * 3), [Solid("ellipsoid", (2.0 * radius,) * 3)])
 
 
 def ellipsoid(m: float, a: float, b: float, c: float) -> np.ndarray:
     """Solid ellipsoid with semi-axes a, b, c along x, y, z: ``Ix = m (b^2 + c^2) / 5``..."""
-    return _principal(m, (m * (b * b + c * c) / 5, m * (a * a + c * c) / 5, m * (a * a + b * b) / 5))
+    G = _principal(m, (m * (b * b + c * c) / 5, m * (a * a + c * c) / 5, m * (a * a + b * b) / 5))
+    return Inertia(G, [Solid("ellipsoid", (2.0 * a, 2.0 * b, 2.0 * c))])
 
 
 def box(m: float, size) -> np.ndarray:
     """Solid box with edge lengths ``size = (lx, ly, lz)``: ``Ix = m (ly^2 + lz^2) / 12``..."""
     lx, ly, lz = size
-    return _principal(m, (m * (ly ** 2 + lz ** 2) / 12, m * (lx ** 2 + lz ** 2) / 12,
-                          m * (lx ** 2 + ly ** 2) / 12))
+    G = _principal(m, (m * (ly ** 2 + lz ** 2) / 12, m * (lx ** 2 + lz ** 2) / 12, m * (lx ** 2 + ly ** 2) / 12))
+    return Inertia(G, [Solid("box", (float(lx), float(ly), float(lz)))])
 
 
 def cylinder(m: float, radius: float, length: float, axis: str = "z") -> np.ndarray:
@@ -74,7 +166,7 @@ def cylinder(m: float, radius: float, length: float, axis: str = "z") -> np.ndar
     k = _axis(axis, "axis")
     moments = [m * (3 * radius ** 2 + length ** 2) / 12] * 3
     moments[k] = m * radius ** 2 / 2
-    return _principal(m, moments)
+    return Inertia(_principal(m, moments), [Solid("cylinder", (2.0 * radius, 2.0 * radius, length), _along(k))])
 
 
 def rod(m: float, length: float, axis: str = "x") -> np.ndarray:
@@ -82,7 +174,7 @@ def rod(m: float, length: float, axis: str = "x") -> np.ndarray:
     k = _axis(axis, "axis")
     moments = [m * length ** 2 / 12] * 3
     moments[k] = 0.0
-    return _principal(m, moments)
+    return Inertia(_principal(m, moments), [Solid("rod", (0.0, 0.0, length), _along(k))])
 
 
 def plate(m: float, span: float, chord: float, span_axis: str = "y",
@@ -98,14 +190,24 @@ def plate(m: float, span: float, chord: float, span_axis: str = "y",
     moments[s] = m * chord ** 2 / 12
     moments[c] = m * span ** 2 / 12
     moments[n] = m * (span ** 2 + chord ** 2) / 12
-    return _principal(m, moments)
+    size = np.zeros(3)
+    size[s], size[c] = span, chord
+    return Inertia(_principal(m, moments), [Solid("plate", tuple(size))])
+
+
+def combine(*parts) -> np.ndarray:
+    """G of one rigid body made of ``parts``, each a G about the same frame: their sum, drawn
+    as every part's solids (as the box of the sum when some part carries none)."""
+    every = [solids(G) for G in parts]
+    return _carry(sum(np.asarray(G, dtype=float) for G in parts),
+                  [s for ss in every for s in ss] if all(every) else [])
 
 
 def transform(G_a: np.ndarray, H_a_b: np.ndarray) -> np.ndarray:
     """The same body's G about frame b, given G about frame a and ``H_a_b`` (pose of b in a):
     ``G_b = Ad(H_a_b).T G_a Ad(H_a_b)`` (kinetic energy is frame-independent)."""
     A = lie.Ad(np.asarray(H_a_b, dtype=float))
-    return A.T @ np.asarray(G_a, dtype=float) @ A
+    return _carry(A.T @ np.asarray(G_a, dtype=float) @ A, [s.seen_from(H_a_b) for s in solids(G_a)])
 
 
 def shift(G: np.ndarray, offset) -> np.ndarray:

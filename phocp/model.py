@@ -7,7 +7,7 @@ points up; gravity acts along -z. Nothing is checked while a model is being writ
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -58,7 +58,8 @@ def _pose_problems(H, what: str) -> list[str]:
 @dataclass
 class Body:
     """One rigid body: its inertia about its own frame, its pose at the start (``H_0_p`` for
-    the parent, ``H_p_c`` in its parent's frame for a child), joint and drive."""
+    the parent, ``H_p_c`` in its parent's frame for a child), joint and drive; ``shape``
+    the solids to draw it as instead of those its inertia carries (none: the inertia's)."""
     name: str
     inertia: np.ndarray
     pose: np.ndarray
@@ -66,7 +67,12 @@ class Body:
     joint: Joint | None = None
     drive: Drive | None = None
     twist: np.ndarray | None = None
-    shape: dict = field(default_factory=dict)
+    shape: tuple = ()
+
+    @property
+    def solids(self) -> tuple:
+        """What the body is drawn as: ``shape`` if given, else the solids its inertia carries."""
+        return tuple(self.shape) if self.shape else _inertia.solids(self.inertia)
 
 
 @dataclass
@@ -91,20 +97,23 @@ class Model:
 
     # -- description -------------------------------------------------------------------
     def parent(self, name: str, inertia, pose=None, twist=None, shape=None) -> "Model":
-        """The main body: ``pose`` is ``H_0_p(0)``, ``twist`` its initial body twist (default rest)."""
+        """The main body: ``pose`` is ``H_0_p(0)``, ``twist`` its initial body twist (default rest).
+        ``shape`` (a :class:`~phocp.inertia.Solid` or a list) is only needed to draw a body whose
+        inertia is a raw matrix: one built by :mod:`phocp.inertia` carries its own."""
         if any(b.parent is None for b in self.bodies):
             self._problems.append(f"parent {name!r}: the model already has a parent "
                                   f"({self.root.name!r}); a tree has one")
         self._add(Body(name, inertia, np.eye(4) if pose is None else pose, None, None, None,
-                       None if twist is None else np.asarray(twist, dtype=float), shape or {}))
+                       None if twist is None else np.asarray(twist, dtype=float), _shape(shape)))
         return self
 
     def child(self, name: str, parent: str, joint: Joint, inertia, pose=None,
               drive: Drive | None = None, shape=None) -> "Model":
         """A body hanging from ``parent`` through ``joint``; ``pose`` is ``H_p_c(0)`` in the
-        parent's frame. A moving joint without a drive is free (zero effort)."""
+        parent's frame. A moving joint without a drive is free (zero effort). ``shape`` as
+        for :meth:`parent`."""
         self._add(Body(name, inertia, np.eye(4) if pose is None else pose, parent, joint,
-                       drive, None, shape or {}))
+                       drive, None, _shape(shape)))
         return self
 
     def testbed(self, free=TESTBED_DOFS, compliant=None) -> "Model":
@@ -234,6 +243,9 @@ class Model:
         G = b.inertia
         problems += _inertia.check(G, what) if np.shape(G) == (6, 6) else \
             [f"{what}: inertia must be a 6x6 generalised inertia (see phocp.inertia), got {type(G).__name__}"]
+        if not all(isinstance(s, _inertia.Solid) and s.kind in _inertia.SOLID_KINDS for s in b.shape):
+            problems.append(f"{what}: shape must be phocp.inertia.Solid(s) of a kind in "
+                            f"{_inertia.SOLID_KINDS}, got {b.shape!r}")
         if b.parent is None:
             if b.twist is not None and (b.twist.shape != (6,) or not np.all(np.isfinite(b.twist))):
                 problems.append(f"{what}: initial twist must be 6 finite numbers (omega, v)")
@@ -272,8 +284,16 @@ class Model:
                             "inertia": np.asarray(b.inertia, float).tolist(),
                             "pose": np.asarray(b.pose, float).tolist(),
                             "joint": part(b.joint), "drive": part(b.drive),
-                            "twist": None if b.twist is None else b.twist.tolist()}
+                            "twist": None if b.twist is None else b.twist.tolist(),
+                            "shape": [s.to_dict() for s in b.solids] or None}
                            for b in self.bodies]}
 
     def __repr__(self):
         return f"Model({self.name!r}, bodies={self.names}, free={self.free})"
+
+
+def _shape(shape) -> tuple:
+    """``shape=`` as a tuple (of solids, which :meth:`Model.validate` checks)."""
+    if shape is None:
+        return ()
+    return tuple(shape) if isinstance(shape, (list, tuple)) else (shape,)

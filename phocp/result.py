@@ -4,8 +4,9 @@ Everything is stored as named arrays whose first axis is time: ``pose/<body>`` (
 ``H_0_c``; ``twist/<body>`` (N, 6) ``T_c``; ``momentum/<body>`` (N, 6) ``G_c T_c`` in the
 body frame and ``momentum_world/<body>`` about the world origin; ``q/<joint>``,
 ``qdot/<joint>``, ``qddot/<joint>``, ``effort/<joint>`` and ``power_residual/<joint>`` (N,);
-``kinetic``/``potential`` per body and in total; ``work`` (done by drives and external
-wrenches since t = 0). A joint is named after the body it carries; the test bed's stand
+``kinetic``/``potential`` per body and in total; ``power/<joint>`` (what each drive books:
+its power less what its potential stores), ``power_ext/<body>`` (external wrenches) and
+``work``, their integral since t = 0. A joint is named after the body it carries; the test bed's stand
 coordinates are ``testbed.x`` ... ``testbed.rx``.
 """
 from __future__ import annotations
@@ -25,10 +26,22 @@ _FORMAT = "phocp-result-1"
 class Result:
     """Named time series of one run. ``meta`` records the model, settings and status."""
 
-    def __init__(self, t, data: dict, meta: dict | None = None):
+    def __init__(self, t, data: dict, meta: dict | None = None, more=None):
+        """``more``: a function returning further named arrays, called the first time the
+        data are read (a simulation's outputs are computed when first asked for, so a run
+        that needs only its states does not pay for them)."""
         self.t = np.asarray(t, dtype=float)
-        self.data = {k: np.asarray(v) for k, v in data.items()}
+        self._data = {k: np.asarray(v) for k, v in data.items()}
+        self._more = more
         self.meta = dict(meta or {})
+
+    @property
+    def data(self) -> dict:
+        """Every named array (``x``, ``z``, ``u`` and the outputs)."""
+        if self._more is not None:
+            more, self._more = self._more, None
+            self._data.update({k: np.asarray(v) for k, v in more().items()})
+        return self._data
 
     # -- access ------------------------------------------------------------------------
     def __getitem__(self, key: str) -> np.ndarray:

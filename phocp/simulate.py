@@ -136,7 +136,7 @@ def _build_integrator(system, method, grid, opts, u_of, compile) -> ca.Function:
     dae = ca.Function("dynamics", [tau, d["x"], z, offset, ca.SX(0, 1)],
                       [exprs[0], alg, ca.SX(0, 1), ca.SX(0, 1)], ca.dyn_in(), ca.dyn_out())
     if compile:
-        dae = compiled(dae)
+        dae = compiled(dae, stand_in=method == "cvodes")
     if method == "idas":
         # the accelerations z follow from x (index 1); leaving them out of the error test
         # keeps IDAS from chasing their extrapolation error (hundreds of times fewer steps)
@@ -193,7 +193,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if method == "auto":
         method = _cached(system, ("auto", x.tobytes()), cache,
                          lambda: _auto_method(system, x, np.array(u_of(0.0)).reshape(-1)))
-    xs = [x[:, None]]
+    xs = [x[None, :]]
     meta = {"model": system.name, "phocp_version": __version__, "method": method, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
             "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
@@ -201,7 +201,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     start = time.perf_counter()
     k, error = 0, None
     if x.size == 0:  # nothing moves: the outputs are the same at every time
-        xs, k = [np.zeros((0, n + 1))], n
+        xs, k = [np.zeros((n + 1, 0))], n
     else:
         F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile, cache)
     try:
@@ -210,10 +210,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             Fk = F if m == per else _shifted_integrator(system, method, grid[k:k + m + 1] - grid[k],
                                                         opts, u_of, compile, cache)
             try:
-                if method == "idas":
-                    r = Fk(x0=x, z0=system.consistent_z(grid[k], x, u_of(grid[k])), p=grid[k])
-                else:
-                    r = Fk(x0=x, p=grid[k])
+                z0 = system.consistent_z(grid[k], x, u_of(grid[k])) if method == "idas" else []
+                xf = evaluate(Fk, x, z0, grid[k])[0]
             except RuntimeError as exc:
                 if m == 1:
                     error = exc
@@ -221,8 +219,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
                 per = max(1, m // 8)  # keep what can be had: retry in shorter segments
                 F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile, cache)
                 continue
-            xs.append(np.array(r["xf"])[:, 1:])
-            x = xs[-1][:, -1]
+            xs.append(xf[1:])
+            x = xs[-1][-1]
             k += m
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
@@ -275,8 +273,10 @@ def _progress(show: bool | None, start: float, frac: float, name: str) -> None:
 
 
 def _collect(system: System, t, xs, u_of, meta, start, status, compile=False) -> Result:
-    """Outputs at the samples (:meth:`System.sample`)."""
-    X = np.hstack(xs)[:, :len(t)].T
+    """The result: the states at the samples, and the outputs (:meth:`System.sample`)
+    computed when first read."""
+    X = np.vstack(xs)[:len(t)]
     U = evaluate(u_of.map(len(t)), t)[0]
     meta = dict(meta, status=status, wall_time_s=time.perf_counter() - start)
-    return Result(t, system.sample(t, X, U, compile=compile), meta)
+    return Result(t, {"x": X, "u": U}, meta,
+                  more=lambda: system.sample(t, X, U, compile=compile))

@@ -65,83 +65,154 @@ def save(fig, path: Path) -> Path:
 
 # -- 3D animation ---------------------------------------------------------------------------
 
-def _boxes(meta: dict) -> dict:
-    """Per body: (centre, axes, half extents) in the body frame of the box with the body's
-    mass and principal moments (a plate for a thin body), and the leaves' tip in the body
-    frame (the end of the box's long axis farthest from the joint)."""
-    desc = meta.get("model_description") or {}
-    bodies = desc.get("bodies", [])
+def _unit_meshes() -> dict:
+    """Per solid kind: the faces (each an array (corners, 3)) of a coarse mesh of the solid
+    with half extents 1, centred on its origin; rods and points have none."""
+    cube = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    box = cube[[(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]]
+    a = np.linspace(0, 2 * np.pi, 9)
+    ring = np.c_[np.cos(a), np.sin(a)]
+    sides = np.array([[(*ring[i], -1), (*ring[i + 1], -1), (*ring[i + 1], 1), (*ring[i], 1)] for i in range(8)])
+    caps = np.array([np.c_[ring[:8], np.full(8, z)] for z in (-1, 1)])
+    lat = np.linspace(-np.pi / 2, np.pi / 2, 6)
+    ball = np.array([[(np.cos(p) * ring[i, 0], np.cos(p) * ring[i, 1], np.sin(p)) for p, i in
+                      ((lat[j], i), (lat[j], i + 1), (lat[j + 1], i + 1), (lat[j + 1], i))]
+                     for j in range(5) for i in range(8)])
+    plate = np.array([[[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]], float)
+    return {"box": box, "plate": plate, "cylinder": list(sides) + list(caps), "ellipsoid": ball}
+
+
+_MESHES = _unit_meshes()
+
+
+def _fallback(G) -> list:
+    """The solid drawn for a raw-matrix inertia: the box with its mass and principal moments
+    (a plate when thin), or a point when it has no rotational inertia."""
+    from . import inertia
+    m, J = inertia.mass(G), inertia.rotational(G)
+    ev, Q = np.linalg.eigh(0.5 * (J + J.T))
+    Q[:, 2] *= np.sign(np.linalg.det(Q))
+    Ix, Iy, Iz = ev
+    size = np.sqrt(np.clip(6 * np.array([Iy + Iz - Ix, Ix + Iz - Iy, Ix + Iy - Iz]) / m, 0, None))
+    H = np.eye(4)
+    H[:3, :3], H[:3, 3] = Q, inertia.com(G)
+    if size.max() <= 1e-9:
+        return [inertia.Solid("point", (0.0, 0.0, 0.0), H)]
+    return [inertia.Solid("box", tuple(np.maximum(size, 1e-2 * size.max())), H)]
+
+
+def _drawing(meta: dict) -> dict:
+    """Per body with mass: its solids (from the saved model description, or the
+    inertia-equivalent box for results saved without shapes), and for a leaf its tip in the
+    body frame (the end of its longest solid axis farthest from its joint), else None."""
+    from . import inertia
+    bodies = (meta.get("model_description") or {}).get("bodies", [])
     parents = {b["parent"] for b in bodies}
     out = {}
     for b in bodies:
         G = np.asarray(b["inertia"], dtype=float)
-        m = G[3, 3]
-        if m <= 0:
+        if inertia.mass(G) <= 0:
             continue
-        from . import inertia as _inertia
-        J = _inertia.rotational(G)
-        ev, Q = np.linalg.eigh(0.5 * (J + J.T))
-        Ix, Iy, Iz = ev
-        ext = np.sqrt(np.clip(6 * np.array([Iy + Iz - Ix, Ix + Iz - Iy, Ix + Iy - Iz]) / m, 0, None)) / 2
-        c = _inertia.com(G)
+        solids = [inertia.Solid.from_dict(d) for d in b.get("shape") or []] or _fallback(G)
         tip = None
         if b["name"] not in parents and b["parent"] is not None:
             H0 = np.asarray(b["pose"], dtype=float)
             p = np.asarray((b.get("joint") or {}).get("point", (0.0, 0.0, 0.0)), dtype=float)
             p_c = np.linalg.solve(H0, np.r_[p, 1.0])[:3]
-            k = int(np.argmax(ext))
-            ends = [c + s * ext[k] * Q[:, k] for s in (1, -1)]
+            ends = [s.pose[:3, :3] @ (e * np.eye(3)[k] * s.size[k] / 2) + s.pose[:3, 3]
+                    for s in solids for k in [int(np.argmax(s.size))] for e in (1, -1)]
             tip = max(ends, key=lambda e: np.linalg.norm(e - p_c))
-        out[b["name"]] = (c, Q, np.maximum(ext, 1e-3 * ext.max()), tip)
+        out[b["name"]] = (solids, tip)
     return out
 
 
-def _box_faces(H, c, Q, ext):
-    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    pts = (H[:3, :3] @ (c[:, None] + Q @ (corners * ext).T) + H[:3, 3:4]).T
-    idx = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
-    return [pts[list(f)] for f in idx], pts
+def _solid_geometry(H_0_b, s):
+    """A solid placed by the body pose ``H_0_b``, in world coordinates: its faces (a list of
+    (corners, 3) arrays), or its two ends (2, 3) for a rod, or (1, 3) for a point."""
+    H = H_0_b @ s.pose
+    half = np.asarray(s.size, dtype=float) / 2
+    if s.kind in ("rod", "point"):
+        ends = np.array([[0, 0, -1], [0, 0, 1]]) * half if s.kind == "rod" else np.zeros((1, 3))
+        return ends @ H[:3, :3].T + H[:3, 3]
+    unit = _MESHES[s.kind]
+    if s.kind == "plate":  # the one quad in the plane of the two non-zero sides
+        n = int(np.argmin(s.size))
+        unit = unit.copy()
+        unit[..., [n, 2]] = unit[..., [2, n]]
+    return [(f * half) @ H[:3, :3].T + H[:3, 3] for f in unit]
 
 
 def animate(result, path, frames: int = 60, fps: int = 15, dpi: int = 64, title: str | None = None):
-    """Render the motion as a GIF: each body as its inertia-equivalent box or plate, world
-    axes, and a trail of every wing tip (the leaves' outer ends). Returns the path."""
+    """Render the motion as a GIF: each body as its solids (boxes, plates, cylinders and
+    ellipsoids as coarse meshes, rods as lines, point masses as dots; a body whose inertia
+    is a raw matrix as its inertia-equivalent box), world axes, and a trail of every wing tip
+    (the leaves' outer ends). Massless bodies are not drawn. Returns the path."""
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
-    boxes = {b: g for b, g in _boxes(result.meta).items() if f"pose/{b}" in result.data}
-    if not boxes:
+    drawing = {b: d for b, d in _drawing(result.meta).items() if f"pose/{b}" in result.data}
+    if not drawing:
         raise ValueError("animate: the result has no poses with a model description to draw")
     idx = np.unique(np.linspace(0, len(result.t) - 1, min(frames, len(result.t))).astype(int))
-    poses = {b: result.pose(b) for b in boxes}
-    allpts = np.concatenate([_box_faces(poses[b][k], *boxes[b][:3])[1] for b in boxes for k in idx[::4]])
+    poses = {b: result.pose(b) for b in drawing}
+
+    def geometry(k):
+        """Faces (with their body's number), rod segments and points at sample k."""
+        faces, segments, points = [], [], []
+        for n, (b, (solids, _)) in enumerate(drawing.items()):
+            for s in solids:
+                g = _solid_geometry(poses[b][k], s)
+                if s.kind == "rod":
+                    segments.append((n, g))
+                elif s.kind == "point":
+                    points.append((n, g[0]))
+                else:
+                    faces += [(n, f) for f in g]
+        return faces, segments, points
+
+    def corners(k):
+        faces, segments, points = geometry(k)
+        return [f for _, f in faces] + [g for _, g in segments] + [p[None] for _, p in points]
+
+    allpts = np.concatenate([c for k in idx[::4] for c in corners(k)])
     centre = 0.5 * (allpts.max(0) + allpts.min(0))
     half = 0.5 * (allpts.max(0) - allpts.min(0)).max() * 1.1
-    tips = {b: np.array([poses[b][k][:3, :3] @ g[3] + poses[b][k][:3, 3] for k in range(len(result.t))])
-            for b, g in boxes.items() if g[3] is not None}
+    tips = {b: np.array([poses[b][k][:3, :3] @ tip + poses[b][k][:3, 3] for k in range(len(result.t))])
+            for b, (_, tip) in drawing.items() if tip is not None}
     colors = plt.get_cmap("tab10")
     fig = plt.figure(figsize=(4.6, 4.6))
     ax = fig.add_subplot(projection="3d")
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    for a, e in enumerate(np.eye(3)):
+        ax.plot(*np.c_[centre - half, centre - half + 0.3 * half * e], color="rgb"[a], lw=1)
+    moving = []
 
     def draw(j):
         k = idx[j]
-        ax.cla()
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
-        ax.set_zlim(centre[2] - half, centre[2] + half)
-        ax.set_box_aspect((1, 1, 1))
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
-        ax.set_zlabel("z")
-        for a, e in enumerate(np.eye(3)):
-            ax.plot(*np.c_[centre - half, centre - half + 0.3 * half * e], color="krgb"[a + 1], lw=1)
-        for n, (b, g) in enumerate(boxes.items()):
-            faces, _ = _box_faces(poses[b][k], *g[:3])
-            ax.add_collection3d(Poly3DCollection(faces, facecolor=colors(n % 10), edgecolor="k",
-                                                 linewidths=0.3, alpha=0.8))
-        for b, trail in tips.items():
-            ax.plot(*trail[max(0, k - 200):k + 1].T, lw=0.8, color="0.3")
+        for artist in moving:
+            artist.remove()
+        moving.clear()
+        faces, segments, points = geometry(k)
+        if faces:
+            moving.append(ax.add_collection3d(Poly3DCollection(
+                [f for _, f in faces], facecolors=[colors(n % 10) for n, _ in faces], edgecolor="k",
+                linewidths=0.3, alpha=0.85), autolim=False))
+        if segments:
+            moving.append(ax.add_collection3d(Line3DCollection(
+                [g for _, g in segments], colors=[colors(n % 10) for n, _ in segments], linewidths=2.5), autolim=False))
+        if points:
+            xyz = np.array([p for _, p in points])
+            moving.append(ax.scatter(*xyz.T, c=[colors(n % 10) for n, _ in points], s=30,
+                                     edgecolors="k", linewidths=0.3, depthshade=False))
+        for trail in tips.values():
+            moving.extend(ax.plot(*trail[max(0, k - 200):k + 1].T, lw=0.8, color="0.3"))
         ax.set_title(title or f"{result.meta.get('model', '')}   t = {result.t[k]:.2f} s", fontsize=9)
         return []
 

@@ -67,8 +67,7 @@ def build(name: str = "bat", drives: dict | None = None, pitch_deg: float = PITC
     drives = dict(drives or {})
     m = ph.Model(name)
     m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"),
-             pose=ph.pose(rpy=(0.0, np.radians(pitch_deg), 0.0)),
-             shape={"cylinder": (BODY["radius"], BODY["length"], "x")})
+             pose=ph.pose(rpy=(0.0, np.radians(pitch_deg), 0.0)))
     for side, s in SIDES:
         parent, point = "body", (0.0, s * BODY["radius"], 0.0)
         for k, (sec, mass, span, chord) in enumerate(SECTIONS):
@@ -79,8 +78,7 @@ def build(name: str = "bat", drives: dict | None = None, pitch_deg: float = PITC
             hold = ph.Velocity([profiles.constant(0.0)] * joint.dof) if k == 0 else \
                 ph.Velocity(profiles.constant(0.0))
             m.child(joint_name, parent=parent, joint=joint, inertia=G,
-                    pose=lie.homogeneous(R, point), drive=drives.get(joint_name, hold),
-                    shape={"plate": (span, chord, "y"), "offset": (0.0, s * span / 2, 0.0)})
+                    pose=lie.homogeneous(R, point), drive=drives.get(joint_name, hold))
             parent, point = joint_name, (0.0, s * span, 0.0)
     m.testbed(free=TESTBED)
     m.compensate_gravity()

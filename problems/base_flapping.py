@@ -32,14 +32,13 @@ AMPLITUDE, FREQUENCY = 0.5, 2.0
 def build(gravity: float = 9.80665, compensate: bool = True) -> ph.Model:
     m = ph.Model("base_flapping", gravity=gravity)
     m.parent("body", inertia=inertia.cylinder(0.73, radius=0.15, length=0.70, axis="x"),
-             pose=ph.pose(xyz=(0, 0, 0)), shape={"cylinder": (0.15, 0.70, "x")})
+             pose=ph.pose(xyz=(0, 0, 0)))
     for side, s in (("L", 1.0), ("R", -1.0)):
         m.child(f"wing_{side}", parent="body",
                 joint=ph.Revolute(axis=(-s, 0, 0), point=(0, s * 0.15, 0)),
                 inertia=inertia.plate(0.01, span=0.5, chord=0.2, span_axis="y"),
                 pose=ph.pose(xyz=(0, s * 0.40, 0)),
-                drive=ph.Velocity(profiles.sine(amplitude=AMPLITUDE, frequency=FREQUENCY)),
-                shape={"plate": (0.5, 0.2, "y")})
+                drive=ph.Velocity(profiles.sine(amplitude=AMPLITUDE, frequency=FREQUENCY)))
     if compensate:
         m.compensate_gravity()
     return m

@@ -103,10 +103,8 @@ def main(argv=None) -> dict:
         ("tuck [deg]", {f"{j} {s}": np.degrees(q[f"{j}_{s}"]) for j in ("elbow", "wrist") for s in "LR"}),
         ("body yaw [deg]", {"left wing first": np.degrees(yaw_l), "right wing first": np.degrees(yaw_r)}),
     ], "Bat turning by hand-made tuck profiles (thesis fig. 5.49a)"), args.out / "yaw.png")
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    report.save_motion(args, left)
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

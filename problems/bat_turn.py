@@ -62,17 +62,12 @@ def solve(target_deg: float, method: ocp.DirectCollocation, guess=None) -> ocp.S
     return problem.solve(method, guess=_bat.hand_guess() if guess is None else guess, solver=SOLVER)
 
 
-def measure(sol: ocp.Solution) -> dict:
-    """Summary figures of one solution, its verification included."""
-    v = sol.verify()
-    return {"ipopt_status": sol.stats.status, "ipopt_iterations": sol.stats.iterations,
-            "solve_time_s": sol.stats.solve_time_s, "build_time_s": sol.stats.build_time_s,
-            "objective": sol.objective,
-            "achieved": float(np.degrees(ocp.turn(sol.result))),
-            "achieved_verified_deg": float(np.degrees(ocp.turn(v.result))),
-            "positive_work_J": ocp.positive_work(v.result),
-            "verify_max_abs": v.max_abs, "verify_worst": list(v.worst),
-            "verify_work_max_abs": v.work_max_abs}, v
+def measure(sol: ocp.Solution) -> tuple[dict, ocp.Verification]:
+    """Summary figures of one solution (:func:`phocp.ocp.outcome`) and the positive work,
+    both from the verified re-simulation."""
+    m, v = ocp.outcome(sol)
+    m.update(positive_work_J=ocp.positive_work(v.result), verify_work_max_abs=v.work_max_abs)
+    return m, v
 
 
 def headline(m: dict) -> str:
@@ -94,7 +89,7 @@ def main(argv=None) -> dict:
         at_hand = solve(hand["yaw_per_beat_deg"], method)
         m_hand, ver_hand = measure(at_hand)
     metrics.update({
-        "target_deg": TARGET_DEG, "intervals": method.N, "degree": method.degree, "scheme": method.scheme,
+        "target_deg": TARGET_DEG, "scheme": method.scheme,
         "hand_profile_yaw_per_beat_deg": hand["yaw_per_beat_deg"],
         "hand_profile_work": hand["positive_work_per_beat_J"],
         "optimal_work_at_hand_yaw": m_hand["positive_work_J"],
@@ -107,14 +102,12 @@ def main(argv=None) -> dict:
                          {"bat": _bat.describe(), "controls": list(_bat.CONTROLS),
                           "objective": "positive work (slacks) + jerk", "jerk_weight": JERK_WEIGHT},
                          {"transcription": f"direct collocation, {SCHEME}", "N": method.N, "degree": DEGREE,
-                          "solver": "IPOPT (mumps_scaling 0, AMD ordering, adaptive mu), exact structured derivatives compiled to C",
+                          "solver": "IPOPT (mumps_scaling 0, AMD ordering, adaptive mu, objective scaled per slack pair), exact structured derivatives compiled to C",
                           "initial_guess": "the thesis's hand-made sweep and tuck profiles",
                           "verify": "phocp.simulate, 8 substeps per interval, rtol 1e-11"})
     _figures(args, sol, at_hand, ver, ver_hand, hand["result"])
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    report.save_motion(args, ver.result)
+    return report.finish(metrics)
 
 
 def _figures(args, sol, at_hand, ver, ver_hand, hand_res):
@@ -141,10 +134,10 @@ def _figures(args, sol, at_hand, ver, ver_hand, hand_res):
             P = P + np.maximum((np.asarray(res.effort(j)).reshape(len(res.t), -1)
                                 * np.asarray(res.qdot(j)).reshape(len(res.t), -1)), 0).sum(axis=1)
         return P
-    viz.save(viz.overlay([("positive power [W]", {
-        f"optimum, {ocp.positive_work(r) * 1e3:.1f} mJ": (r.t, power(r)),
+    viz.save(viz.overlay([("positive power [W]", {   # the optima by interval (ocp.by_interval)
+        f"optimum, {ocp.positive_work(r) * 1e3:.1f} mJ": (r.t, ocp.by_interval(sol, r, power(r))),
         f"optimum at the hand yaw, {ocp.positive_work(ver_hand.result) * 1e3:.1f} mJ":
-            (ver_hand.result.t, power(ver_hand.result)),
+            (ver_hand.result.t, ocp.by_interval(at_hand, ver_hand.result, power(ver_hand.result))),
         f"hand profile, {ocp.positive_work(h) * 1e3:.1f} mJ": (h.t, power(h))})],
         "Bat turn: positive actuator power over one wingbeat"), args.out / "power.png")
 

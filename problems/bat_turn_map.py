@@ -56,7 +56,7 @@ def main(argv=None) -> dict:
     with report.Timer() as timer:
         for target in targets:
             sol = bat_turn.solve(target, method, guess=guess)
-            m, _ = bat_turn.measure(sol)
+            m, last = bat_turn.measure(sol)
             rows.append(dict(m, target_deg=target))
             guess = sol
         hand = bat_rotate.hand_profile_metrics()
@@ -96,10 +96,8 @@ def main(argv=None) -> dict:
     fig.axes[0].lines[1].set_markersize(9)
     fig.axes[-1].set_xlabel("yaw per wingbeat [deg]")
     viz.save(fig, args.out / "work_map.png")
-    for k, v in metrics.items():
-        print(f"{k}: {v}")
-    viz.show()
-    return metrics
+    report.save_motion(args, last.result)  # the largest turn
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

@@ -120,8 +120,7 @@ def build(pitch_deg: float = 20.0, kind: str = "correct", smooth: bool = False,
     flap ``A sin(wt + phase)``, sweep ``A cos(wt + phase)`` about the planform; ``smooth``
     ramps both in over the first wingbeat."""
     m = ph.Model(f"bat_up_forward_{kind}", gravity=G0)
-    m.parent("body", inertia=body_inertia(kind), pose=ph.pose(rpy=(0.0, -np.radians(pitch_deg), 0.0)),
-             shape={"cylinder": (BODY["radius"], BODY["length"], "x")})
+    m.parent("body", inertia=body_inertia(kind), pose=ph.pose(rpy=(0.0, -np.radians(pitch_deg), 0.0)))
     for side, s in SIDES:
         parent, point = "body", (0.0, s * BODY["radius"], 0.0)
         for k, (sec, mass, span, chord) in enumerate(SECTIONS):
@@ -136,8 +135,7 @@ def build(pitch_deg: float = 20.0, kind: str = "correct", smooth: bool = False,
                 drive = ph.Velocity(profiles.constant(0.0))
             m.child(f"{sec}_{side}", parent=parent, joint=joint,
                     inertia=section_inertia(mass, span, chord, s, kind),
-                    pose=lie.homogeneous(R, point), drive=drive,
-                    shape={"plate": (span, chord, "y"), "offset": (0.0, s * span / 2, 0.0)})
+                    pose=lie.homogeneous(R, point), drive=drive)
             parent, point = f"{sec}_{side}", (0.0, s * span, 0.0)
     m.testbed(free=FREE)
     m.compensate_gravity(lumped=True)

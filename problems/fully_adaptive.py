@@ -62,30 +62,25 @@ def stroke(amplitude: float) -> profiles.Profile:
 def build() -> ph.Model:
     m = ph.Model("fully_adaptive", gravity=G0)
     r = BODY["radius"]
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], r, BODY["length"], axis="x"),
-             shape={"cylinder": (r, BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], r, BODY["length"], axis="x"))
     for side, s in SIDES:
         # sweep back (tip towards -x) for a positive angle: about +z on the left, -z on the right
         m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=(0, 0, s), point=(0, s * r, 0)),
                 inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"),
-                pose=ph.pose((0, s * (r + WING["span"] / 2), 0)), drive=ph.Velocity(stroke(SWEEP)),
-                shape={"plate": (WING["span"], WING["chord"], "y")})
+                pose=ph.pose((0, s * (r + WING["span"] / 2), 0)), drive=ph.Velocity(stroke(SWEEP)))
         y_sub = WING["span"] / 2 - SUBWING["span"] / 2
         m.child(f"subwing_{side}", parent=f"wing_{side}", joint=ph.Prismatic(axis=(0, s, 0)),
                 inertia=inertia.plate(SUBWING["mass"], SUBWING["span"], SUBWING["chord"], "y"),
-                pose=ph.pose((0, s * y_sub, 0)), drive=ph.Velocity(stroke(SPAN)),
-                shape={"plate": (SUBWING["span"], SUBWING["chord"], "y")})
+                pose=ph.pose((0, s * y_sub, 0)), drive=ph.Velocity(stroke(SPAN)))
         # twist nose up for a positive angle: about -y on both sides (leading edge at +x)
         m.child(f"subsubwing_{side}", parent=f"subwing_{side}",
                 joint=ph.Revolute(axis=(0, -1.0, 0), point=(0, s * SUBWING["span"] / 2, 0)),
                 inertia=inertia.plate(SUBSUBWING["mass"], SUBSUBWING["span"], SUBSUBWING["chord"], "y"),
                 pose=ph.pose((0, s * (SUBWING["span"] + SUBSUBWING["span"]) / 2, 0)),
-                drive=ph.Velocity(stroke(TWIST)),
-                shape={"plate": (SUBSUBWING["span"], SUBSUBWING["chord"], "y")})
+                drive=ph.Velocity(stroke(TWIST)))
     m.child("tail", parent="body", joint=ph.Fixed(),
             inertia=inertia.plate(TAIL["mass"], TAIL["span"], TAIL["chord"], "y"),
-            pose=ph.pose((-BODY["length"] / 2 - TAIL["chord"] / 2, 0, 0)),
-            shape={"plate": (TAIL["span"], TAIL["chord"], "y")})
+            pose=ph.pose((-BODY["length"] / 2 - TAIL["chord"] / 2, 0, 0)))
     m.testbed(free=("x", "y", "z"))
     m.compensate_gravity()
     return m

@@ -44,8 +44,7 @@ CONTROLS = ("wing_L", "subwing_L", "wing_R", "subwing_R")
 def model() -> ph.Model:
     """The gull-wing model, wings held at their start (the optimiser replaces the holds)."""
     m = ph.Model("gull_roll")
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"),
-             shape={"cylinder": (BODY["radius"], BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"))
     hold = ph.Velocity(profiles.constant(0.0))
     for side, s in (("L", 1.0), ("R", -1.0)):
         for name, parent, point in ((f"wing_{side}", "body", (0, s * BODY["radius"], 0)),
@@ -53,15 +52,14 @@ def model() -> ph.Model:
             m.child(name, parent=parent, joint=ph.Revolute(axis=(s, 0, 0), point=point),
                     inertia=inertia.shift(inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"),
                                           (0, -s * WING["span"] / 2, 0)),
-                    pose=lie.homogeneous(np.eye(3), point), drive=hold,
-                    shape={"plate": (WING["span"], WING["chord"], "y"), "offset": (0, s * WING["span"] / 2, 0)})
+                    pose=lie.homogeneous(np.eye(3), point), drive=hold)
     x_tail = -BODY["length"] / 2 - TAIL["chord"] / 2
     m.child("tail", parent="body", joint=ph.Fixed(),
             inertia=inertia.plate(TAIL["mass"], TAIL["span"], TAIL["chord"], "y"),
-            pose=ph.pose((x_tail, 0, 0)), shape={"plate": (TAIL["span"], TAIL["chord"], "y")})
+            pose=ph.pose((x_tail, 0, 0)))
     m.child("rudder", parent="body", joint=ph.Fixed(),
             inertia=inertia.plate(RUDDER["mass"], RUDDER["span"], RUDDER["chord"], "z", "x"),
-            pose=ph.pose((x_tail, 0, RUDDER["span"] / 2)), shape={"plate": (RUDDER["span"], RUDDER["chord"], "z")})
+            pose=ph.pose((x_tail, 0, RUDDER["span"] / 2)))
     m.testbed(free=("rx",))
     m.compensate_gravity()
     return m
@@ -103,18 +101,11 @@ def main(argv=None) -> dict:
     _, problem = build()
     with report.Timer() as timer:
         sol = problem.solve(method, guess=guess(), solver=ocp.Ipopt(compiled=True))
-        v = sol.verify()
+        metrics, v = ocp.outcome(sol, axis="roll")
     res = v.result
-    metrics = {
-        "ipopt_status": sol.stats.status, "ipopt_iterations": sol.stats.iterations,
-        "solve_time_s": sol.stats.solve_time_s, "build_time_s": sol.stats.build_time_s,
-        "objective": sol.objective, "achieved": float(np.degrees(ocp.turn(sol.result, "roll"))),
-        "achieved_verified_deg": float(np.degrees(ocp.turn(res, "roll"))),
-        "verify_max_abs": v.max_abs, "verify_worst": list(v.worst),
-        "effort_max_Nm": float(max(np.abs(res.effort(j)).max() for j in CONTROLS)),
-        "shape_return_max_abs": float(max(abs(res.q(j)[-1]) for j in CONTROLS)),
-        "intervals": method.N, "degree": method.degree, "wall_time_s": timer.s,
-    }
+    metrics.update(effort_max_Nm=float(max(np.abs(res.effort(j)).max() for j in CONTROLS)),
+                   shape_return_max_abs=float(max(abs(res.q(j)[-1]) for j in CONTROLS)),
+                   wall_time_s=timer.s)
     report.write_summary(args, metrics,
                          {"body": BODY, "wing": WING, "tail": TAIL, "rudder": RUDDER, "roll_deg": ROLL_DEG,
                           "horizon_s": HORIZON, "range_deg": RANGE_DEG, "jerk_weight": JERK_WEIGHT},
@@ -124,16 +115,14 @@ def main(argv=None) -> dict:
     viz.save(viz.time_plots(t, [
         ("shoulder [deg]", {j: np.degrees(res.q(j)) for j in ("wing_L", "wing_R")}),
         ("elbow [deg]", {j: np.degrees(res.q(j)) for j in ("subwing_L", "subwing_R")}),
-        ("effort [N m]", {j: res.effort(j) for j in CONTROLS}),
+        ("effort [N m]", {j: ocp.by_interval(sol, res, res.effort(j)) for j in CONTROLS}),
         ("body roll [deg]", {"roll": np.degrees(np.unwrap(res.rpy("body")[:, 0]))}),
     ], f"Gull wing: least-effort shape loop rolling the body by {ROLL_DEG:g} deg"), args.out / "roll.png")
     fig = viz.overlay([("elbow [deg]", {f"{s} wing": (np.degrees(res.q(f"wing_{s}")), np.degrees(res.q(f"subwing_{s}")))
                                         for s in "LR"})], "Gull wing: the loops in shape space (x: shoulder [deg])")
     viz.save(fig, args.out / "shape_loop.png")
-    for k, val in metrics.items():
-        print(f"{k}: {val}")
-    viz.show()
-    return metrics
+    report.save_motion(args, res)
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

@@ -84,32 +84,29 @@ def thrust(mass: float):
 def build(thrust_on: bool = True, gravity: float = G0) -> ph.Model:
     m = ph.Model("gull_wing", gravity=gravity)
     r = BODY["radius"]
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], r, BODY["length"], axis="x"),
-             shape={"cylinder": (r, BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], r, BODY["length"], axis="x"))
     for side, s in SIDES:
         g = shape(side)
         # positive angle raises the wing on both sides: about +x on the left, -x on the right
         m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=(s, 0, 0), point=(0, s * r, 0)),
                 inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"),
                 pose=ph.pose((0, s * (r + WING["span"] / 2), 0)),
-                drive=ph.Velocity(scaled(g, GULL)), shape={"plate": (WING["span"], WING["chord"], "y")})
+                drive=ph.Velocity(scaled(g, GULL)))
         m.child(f"subwing_{side}", parent=f"wing_{side}",
                 joint=ph.Revolute(axis=(s, 0, 0), point=(0, s * WING["span"] / 2, 0)),
                 inertia=inertia.plate(SUBWING["mass"], SUBWING["span"], SUBWING["chord"], "y"),
                 pose=ph.pose((0, s * (WING["span"] + SUBWING["span"]) / 2, 0)),
-                drive=ph.Velocity(scaled(g, -2 * GULL)),
-                shape={"plate": (SUBWING["span"], SUBWING["chord"], "y")})
+                drive=ph.Velocity(scaled(g, -2 * GULL)))
         if thrust_on:
             m.wrench(f"wing_{side}", thrust(WING["mass"]), frame="body")
             m.wrench(f"subwing_{side}", thrust(SUBWING["mass"]), frame="body")
     x_tail = -BODY["length"] / 2 - TAIL["chord"] / 2
     m.child("tail", parent="body", joint=ph.Fixed(),
             inertia=inertia.plate(TAIL["mass"], TAIL["span"], TAIL["chord"], "y"),
-            pose=ph.pose((x_tail, 0, 0)), shape={"plate": (TAIL["span"], TAIL["chord"], "y")})
+            pose=ph.pose((x_tail, 0, 0)))
     m.child("rudder", parent="tail", joint=ph.Fixed(),
             inertia=inertia.plate(RUDDER["mass"], RUDDER["height"], RUDDER["chord"], "z", "x"),
-            pose=ph.pose((0, 0, RUDDER["height"] / 2)),
-            shape={"plate": (RUDDER["height"], RUDDER["chord"], "z")})
+            pose=ph.pose((0, 0, RUDDER["height"] / 2)))
     m.testbed(free=("rx",))
     return m
 

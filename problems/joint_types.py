@@ -29,8 +29,8 @@ Notes: the thesis's multi-DOF joint used a constant twist matrix (see problem
 ``sweep_infinite``), so in 20-sim the two wings did not move alike when both DOFs moved at
 once; phocp's product-of-exponentials joint and the chain are the same mechanism. Timings
 are the median of five runs on this machine; the massless link costs a link in both
-passes and a drive (its work state), not an algebraic unknown, since both joints are
-prescribed.
+passes and a drive, neither a state (the drives' work is one state) nor an algebraic
+unknown, since both joints are prescribed.
 """
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ def add_universal(m: ph.Model, side: str, s: float) -> None:
     r = (0.0, s * BODY_RADIUS, 0.0)
     m.child(f"wing_{side}", parent="body", joint=ph.Universal(r, axes=("x", "z")),
             inertia=_wing_inertia(), pose=ph.pose((0, s * (BODY_RADIUS + WING_SPAN / 2), 0)),
-            drive=ph.Velocity(_rates(s)), shape={"plate": (WING_SPAN, WING_CHORD, "y")})
+            drive=ph.Velocity(_rates(s)))
 
 
 def add_chain(m: ph.Model, side: str, s: float) -> None:
@@ -75,8 +75,7 @@ def add_chain(m: ph.Model, side: str, s: float) -> None:
     m.child(f"link_{side}", parent="body", joint=ph.Revolute(axis=(1, 0, 0), point=r),
             inertia=inertia.massless(), pose=ph.pose(r), drive=ph.Velocity(flap))
     m.child(f"wing_{side}", parent=f"link_{side}", joint=ph.Revolute(axis=(0, 0, 1), point=(0, 0, 0)),
-            inertia=_wing_inertia(), pose=ph.pose((0, s * WING_SPAN / 2, 0)), drive=ph.Velocity(sweep),
-            shape={"plate": (WING_SPAN, WING_CHORD, "y")})
+            inertia=_wing_inertia(), pose=ph.pose((0, s * WING_SPAN / 2, 0)), drive=ph.Velocity(sweep))
 
 
 def zero_momentum_twist() -> np.ndarray:
@@ -104,7 +103,6 @@ def build(kind: str = "mixed") -> ph.Model:
         raise ValueError(f"kind must be one of {sorted(kinds)}, got {kind!r}")
     m = ph.Model(f"joint_types_{kind}", gravity=G0)
     m.parent("body", inertia=inertia.cylinder(BODY_MASS, BODY_RADIUS, BODY_LENGTH, axis="x"),
-             shape={"cylinder": (BODY_RADIUS, BODY_LENGTH, "x")},
              twist=None if kind == "mixed" else zero_momentum_twist())
     for add, (side, s) in zip(kinds[kind], SIDES):
         add(m, side, s)

@@ -72,29 +72,25 @@ def one_minus_cos(amplitude: float, frequency: float) -> profiles.Profile:
 
 def build() -> ph.Model:
     m = ph.Model("lishawk", gravity=G0)
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"),
-             shape={"cylinder": (BODY["radius"], BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"))
     for side, s in SIDES:
         m.child(f"wing_{side}", parent="body",
                 joint=ph.Revolute((1, 0, 0), (0.0, s * BODY["radius"], 0.0)),
                 inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], span_axis="y"),
                 pose=ph.pose(xyz=(0.0, s * (BODY["radius"] + WING["span"] / 2), 0.0)),
-                drive=ph.Velocity(profiles.sine(s * FLAP_AMP, FLAP_FREQ, quantity="angle")),
-                shape={"plate": (WING["span"], WING["chord"], "y")})
+                drive=ph.Velocity(profiles.sine(s * FLAP_AMP, FLAP_FREQ, quantity="angle")))
         m.child(f"subwing_{side}", parent=f"wing_{side}",
                 joint=ph.Revolute((0, 0, 1), (0.0, s * WING["span"] / 2, 0.0)),
                 inertia=inertia.plate(SUBWING["mass"], SUBWING["span"], SUBWING["chord"], span_axis="y"),
                 pose=subwing_pose0(s),
-                drive=ph.Velocity(one_minus_cos(-s * TUCK, MORPH_FREQ)),
-                shape={"plate": (SUBWING["span"], SUBWING["chord"], "y")})
+                drive=ph.Velocity(one_minus_cos(-s * TUCK, MORPH_FREQ)))
         m.child(f"tail_{side}", parent="body",
                 joint=ph.MultiDof((-BODY["length"] / 2, 0.0, 0.0), ("ry", "rz")),
                 inertia=inertia.plate(TAIL["mass"], TAIL["length"], TAIL["chord"], span_axis="x"),
                 pose=ph.pose(xyz=(-BODY["length"] / 2 - TAIL["length"] / 2, 0.0,
                                   TAIL["stack"] if side == "L" else 0.0)),
                 drive=ph.Velocity([profiles.sine(TILT_AMP, TILT_FREQ, quantity="angle"),
-                                   one_minus_cos(s * SPREAD_AMP, SPREAD_FREQ)]),
-                shape={"plate": (TAIL["length"], TAIL["chord"], "x")})
+                                   one_minus_cos(s * SPREAD_AMP, SPREAD_FREQ)]))
     m.testbed(free=())
     m.compensate_gravity()
     return m

@@ -87,22 +87,13 @@ def main(argv=None) -> dict:
     _, problem = build()
     with report.Timer() as timer:
         sol = problem.solve(method, guess=guess(), solver=ocp.Ipopt(compiled=True, max_iter=1000))
-        v = sol.verify()
+        metrics, v = ocp.outcome(sol)
     res = v.result
     limits = {"shoulder": [RATES["flap"], RATES["sweep"]], "elbow": [RATES["elbow"]], "wrist": [RATES["wrist"]]}
     rate_use = max(float((np.abs(np.asarray(res.qdot(j)).reshape(len(res.t), -1)).max(axis=0)
                           / limits[j.split("_")[0]]).max()) for j in CONTROLS)
-    metrics = {
-        "ipopt_status": sol.stats.status, "ipopt_iterations": sol.stats.iterations,
-        "solve_time_s": sol.stats.solve_time_s, "build_time_s": sol.stats.build_time_s,
-        "objective": sol.objective, "horizon_s": sol.horizon,
-        "penalty_share": (sol.objective - sol.horizon) / sol.objective,
-        "achieved": float(np.degrees(ocp.turn(sol.result))),
-        "achieved_verified_deg": float(np.degrees(ocp.turn(v.result))),
-        "verify_max_abs": v.max_abs, "verify_worst": list(v.worst),
-        "rate_limit_use_max": rate_use,
-        "intervals": method.N, "degree": method.degree, "wall_time_s": timer.s,
-    }
+    metrics.update(horizon_s=sol.horizon, penalty_share=(sol.objective - sol.horizon) / sol.objective,
+                   rate_limit_use_max=rate_use, wall_time_s=timer.s)
     report.write_summary(args, metrics,
                          {"bat": _bat.describe(), "yaw_deg": YAW_DEG, "flap_range_deg": FLAP_RANGE_DEG,
                           "rates_rad_s": RATES, "accel_weight": ACCEL_WEIGHT},
@@ -118,10 +109,8 @@ def main(argv=None) -> dict:
     viz.save(viz.time_plots(t, [
         (f"{j} rate [rad/s]", {s: np.asarray(res.qdot(f"{j}_{s}")).reshape(len(t), -1)[:, 0] for s in "LR"})
         for j in ("shoulder", "elbow", "wrist")], "Bat: joint rates against their limits"), args.out / "rates.png")
-    for k, val in metrics.items():
-        print(f"{k}: {val}")
-    viz.show()
-    return metrics
+    report.save_motion(args, res)
+    return report.finish(metrics)
 
 
 if __name__ == "__main__":

@@ -53,8 +53,7 @@ SIDES = (("L", 1.0), ("R", -1.0))
 def build(flaps_move: bool = True) -> ph.Model:
     """The tree body - wings - flaps; ``flaps_move=False`` holds the flaps (same masses)."""
     m = ph.Model("multichild_flaps", gravity=G0)
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"),
-             shape={"cylinder": (BODY["radius"], BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"))
     for side, s in SIDES:
         r = BODY["radius"]
         c0 = r + WING["span"] / 2
@@ -63,8 +62,7 @@ def build(flaps_move: bool = True) -> ph.Model:
         H0 = lie.exp_twist(S, -WING_AMP) @ ph.pose((0, s * c0, 0))
         m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=(-s, 0, 0), point=(0, s * r, 0)),
                 inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"), pose=H0,
-                drive=ph.Velocity(profiles.cosine(WING_AMP, WING_FREQ, quantity="angle")),
-                shape={"plate": (WING["span"], WING["chord"], "y")})
+                drive=ph.Velocity(profiles.cosine(WING_AMP, WING_FREQ, quantity="angle")))
         for k, dy in FLAP_OFFSETS.items():
             sign = 1.0 if k == "1" else -1.0
             hinge = (-WING["chord"] / 2, s * dy, 0.0)
@@ -74,8 +72,7 @@ def build(flaps_move: bool = True) -> ph.Model:
             m.child(f"flap{k}_{side}", parent=f"wing_{side}",
                     joint=ph.Revolute(axis=(0, 1.0, 0), point=hinge) if flaps_move else ph.Fixed(),
                     inertia=inertia.plate(FLAP["mass"], FLAP["span"], FLAP["chord"], "y"),
-                    pose=ph.pose((-WING["chord"] / 2 - FLAP["chord"] / 2, s * dy, 0)), drive=drive,
-                    shape={"plate": (FLAP["span"], FLAP["chord"], "y")})
+                    pose=ph.pose((-WING["chord"] / 2 - FLAP["chord"] / 2, s * dy, 0)), drive=drive)
     m.compensate_gravity()
     return m
 

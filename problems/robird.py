@@ -127,8 +127,7 @@ def build(run: str = "flapping") -> ph.Model:
     if run not in ("flapping", "rudders"):
         raise ValueError(f"run must be 'flapping' or 'rudders', got {run!r}")
     m = ph.Model(f"robird_{run}", gravity=G0)
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"),
-             shape={"cylinder": (BODY["radius"], BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"))
     crank = ph.CrankRod(motor(), **CRANK) if run == "flapping" else None
     q_mid = 0.5 * sum(crank_range(crank)) if crank is not None else 0.0
     for side, _ in SIDES:
@@ -140,22 +139,20 @@ def build(run: str = "flapping") -> ph.Model:
         m.child(f"wing_{side}", parent="body",
                 joint=ph.Revolute(axis=axis, point=point) if crank else ph.Fixed(),
                 inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"),
-                pose=lie.exp_twist(S, -q_mid) @ level, drive=crank,
-                shape={"plate": (WING["span"], WING["chord"], "y")})
+                pose=lie.exp_twist(S, -q_mid) @ level, drive=crank)
         # flap on the wing's outer trailing edge, hinged along the wing's y
         axis, point = mirrored(side, axis=(0, 1.0, 0), point=(-WING["chord"] / 2, 0.30, 0))
         m.child(f"flap_{side}", parent=f"wing_{side}",
                 joint=ph.Revolute(axis=axis, point=point) if crank else ph.Fixed(),
                 inertia=inertia.plate(FLAP["mass"], FLAP["span"], FLAP["chord"], "y"),
                 pose=mirrored(side, H=ph.pose((-WING["chord"] / 2 - FLAP["chord"] / 2, 0.30, 0))),
-                drive=ph.Velocity(flap_angle()) if crank else None,
-                shape={"plate": (FLAP["span"], FLAP["chord"], "y")})
+                drive=ph.Velocity(flap_angle()) if crank else None)
         # tail: fixed to the body behind it, inclined 15 deg about x
         tail = lie.homogeneous(lie.rot_x(TAIL["dihedral"]), (-BODY["length"] / 2 - TAIL["chord"] / 2, 0, 0)) \
             @ ph.pose((0, TAIL["span"] / 2, 0))
         m.child(f"tail_{side}", parent="body", joint=ph.Fixed(),
                 inertia=inertia.plate(TAIL["mass"], TAIL["span"], TAIL["chord"], "y"),
-                pose=mirrored(side, H=tail), shape={"plate": (TAIL["span"], TAIL["chord"], "y")})
+                pose=mirrored(side, H=tail))
         # rudder at the tail's tip, hinged along the tail's x, starting raised by 0.6 rad
         axis, point = mirrored(side, axis=(1.0, 0, 0), point=(0, TAIL["span"] / 2, 0))
         rudder = ph.pose((0, TAIL["span"] / 2, 0), (RUDDER["start"], 0, 0)) \
@@ -164,8 +161,7 @@ def build(run: str = "flapping") -> ph.Model:
                 joint=ph.Revolute(axis=axis, point=point) if run == "rudders" else ph.Fixed(),
                 inertia=inertia.plate(RUDDER["mass"], RUDDER["span"], RUDDER["chord"], "y"),
                 pose=mirrored(side, H=rudder),
-                drive=ph.Velocity(rudder_angle(side == "L")) if run == "rudders" else None,
-                shape={"plate": (RUDDER["span"], RUDDER["chord"], "y")})
+                drive=ph.Velocity(rudder_angle(side == "L")) if run == "rudders" else None)
     m.testbed(free=FREE)
     m.compensate_gravity()
     return m

@@ -148,7 +148,7 @@ def build(variant: str = "four") -> ph.Model:
     passive joints per wing) or "single" (one)."""
     secs = sections(variant)
     m = ph.Model(f"robird_flexible_{variant}", gravity=G0)
-    m.parent("body", inertia=inertia.sphere(BODY_MASS, BODY_RADIUS), shape={"sphere": BODY_RADIUS})
+    m.parent("body", inertia=inertia.sphere(BODY_MASS, BODY_RADIUS))
     crank = ph.CrankRod(motor(), **CRANK)
     q_mid = crank_mid(crank)
     springs = spring_dampers(variant)
@@ -167,8 +167,7 @@ def build(variant: str = "four") -> ph.Model:
                 pose = ph.pose((0, s * (half_prev + span / 2), 0))
                 joint, drive = ph.Revolute(axis=axis, point=point), ph.SpringDamper(*springs[j - 1])
             m.child(name, parent=parent, joint=joint, drive=drive, pose=pose,
-                    inertia=inertia.plate(mass, span=span, chord=CHORD, span_axis="y"),
-                    shape={"plate": (span, CHORD, "y")})
+                    inertia=inertia.plate(mass, span=span, chord=CHORD, span_axis="y"))
             parent, half_prev = name, span / 2
     m.testbed(free=FREE)
     m.compensate_gravity()

@@ -115,7 +115,7 @@ def build(path: str = "eight", free=ph.TESTBED_DOFS) -> ph.Model:
     """The body and two mirrored wings on universal joints; ``path`` "eight" or "circle".
     The body starts with the twist that makes the total momentum zero."""
     m = ph.Model(f"sweep_infinite_{path}", gravity=G0)
-    m.parent("body", inertia=inertia.sphere(BODY_MASS, BODY_RADIUS), shape={"sphere": BODY_RADIUS},
+    m.parent("body", inertia=inertia.sphere(BODY_MASS, BODY_RADIUS),
              twist=zero_momentum_twist(path) if len(free) == 6 else None)
     for side, s in (("L", 1.0), ("R", -1.0)):
         r = joint_point(side)
@@ -123,7 +123,7 @@ def build(path: str = "eight", free=ph.TESTBED_DOFS) -> ph.Model:
         drive = ph.Velocity([profiles.sine(s * A, f, p, quantity="angle") for A, f, p in angles(path)])
         m.child(f"wing_{side}", parent="body", joint=ph.Universal(tuple(r), axes=("x", "z")),
                 inertia=inertia.plate(WING_MASS, span=WING_SPAN, chord=WING_CHORD, span_axis="y"),
-                pose=H0, drive=drive, shape={"plate": (WING_SPAN, WING_CHORD, "y")})
+                pose=H0, drive=drive)
     m.testbed(free=free)
     m.compensate_gravity()
     return m

@@ -85,8 +85,7 @@ def build(mode: str = "asymmetric", second: str = "z", free=FREE, name: str = "s
     if mode not in ("asymmetric", "symmetric"):
         raise ValueError(f"mode must be 'asymmetric' or 'symmetric', got {mode!r}")
     m = ph.Model(f"{name}_{mode}", gravity=G0)
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"),
-             shape={"cylinder": (BODY["radius"], BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], BODY["radius"], BODY["length"], axis="x"))
     for side, s in SIDES:
         # mirror of a rotation about x or z is the negated angle, about y the same angle
         mirror2 = 1.0 if second == "y" else -1.0
@@ -100,22 +99,19 @@ def build(mode: str = "asymmetric", second: str = "z", free=FREE, name: str = "s
                 joint=ph.Universal((0.0, s * BODY["radius"], 0.0), axes=("x", second)),
                 inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], span_axis="y"),
                 pose=ph.pose(xyz=(0.0, s * (BODY["radius"] + WING["span"] / 2), 0.0)),
-                drive=ph.Velocity([flap, morph]), shape={"plate": (WING["span"], WING["chord"], "y")})
+                drive=ph.Velocity([flap, morph]))
         m.child(f"subwing_{side}", parent=f"wing_{side}",
                 joint=ph.Revolute((0, 0, 1), (0.0, s * WING["span"] / 2, 0.0)),
                 inertia=inertia.plate(SUBWING["mass"], SUBWING["span"], SUBWING["chord"], span_axis="y"),
                 pose=ph.pose(xyz=(0.0, s * (WING["span"] + SUBWING["span"]) / 2, 0.0)),
-                drive=ph.Velocity(ramped(ssub * SUB_AMP, phase, "subwing sweep", harmonic)),
-                shape={"plate": (SUBWING["span"], SUBWING["chord"], "y")})
+                drive=ph.Velocity(ramped(ssub * SUB_AMP, phase, "subwing sweep", harmonic)))
     m.child("tail", parent="body", joint=ph.Fixed(),
             inertia=inertia.plate(TAIL["mass"], TAIL["length"], TAIL["chord"], span_axis="x"),
-            pose=ph.pose(xyz=(-BODY["length"] / 2 - TAIL["length"] / 2, 0.0, 0.0)),
-            shape={"plate": (TAIL["length"], TAIL["chord"], "x")})
+            pose=ph.pose(xyz=(-BODY["length"] / 2 - TAIL["length"] / 2, 0.0, 0.0)))
     m.child("rudder", parent="tail", joint=ph.Fixed(),
             inertia=inertia.plate(RUDDER["mass"], RUDDER["length"], RUDDER["width"], span_axis="x",
                                   chord_axis="z"),
-            pose=ph.pose(xyz=(-TAIL["length"] / 2 + RUDDER["length"] / 2, 0.0, RUDDER["width"] / 2)),
-            shape={"box": (RUDDER["length"], 0.002, RUDDER["width"])})
+            pose=ph.pose(xyz=(-TAIL["length"] / 2 + RUDDER["length"] / 2, 0.0, RUDDER["width"] / 2)))
     m.testbed(free=free)
     m.compensate_gravity()
     return m

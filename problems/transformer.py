@@ -25,7 +25,7 @@ Setup (table 5.2 in SI units; shapes and placements chosen where the thesis give
   everything starts at rest, so the robot's momentum is zero and stays zero;
 - 5.4: test bed z only, gravity compensated on every body (without it the body, free in z,
   would fall); B.2: no test bed, gravity compensated on every body;
-- 200 s each (the thesis's runs were 157 s and more), CVODES, rtol 1e-10, atol 1e-12,
+- 200 s each (the thesis's runs were 157 s and more), CVODES, rtol 1e-11, atol 1e-13,
   output every 0.01 s.
 
 Notes: the mean height over each wingbeat (1 s) is compared with the first wingbeat's.
@@ -49,7 +49,7 @@ RUDDER = dict(mass=0.006, height=0.20, chord=0.20)
 FLAP_AMP, FLAP_FREQ, EXT = 0.5, 1.0, 0.20
 THESIS_DRIFT = {"t_s": 157.126, "drift_m": 0.0035, "amplitude_m": 0.0188}
 T_FINAL, T_QUICK, DT = 200.0, 10.0, 0.01
-RTOL, ATOL = 1e-10, 1e-12
+RTOL, ATOL = 1e-11, 1e-13
 SIDES = (("L", 1.0), ("R", -1.0))
 
 
@@ -59,30 +59,25 @@ def build(variant: str = "5.4") -> ph.Model:
         raise ValueError(f"variant must be '5.4' or 'B.2', got {variant!r}")
     m = ph.Model(f"transformer_{variant}", gravity=G0)
     r = BODY["radius"]
-    m.parent("body", inertia=inertia.cylinder(BODY["mass"], r, BODY["length"], axis="x"),
-             shape={"cylinder": (r, BODY["length"], "x")})
+    m.parent("body", inertia=inertia.cylinder(BODY["mass"], r, BODY["length"], axis="x"))
     for side, s in SIDES:
         axis, point = (-s, 0.0, 0.0), (0.0, s * r, 0.0)
         S = np.concatenate([axis, np.cross(point, axis)])
         H0 = lie.exp_twist(S, -FLAP_AMP) @ ph.pose((0, s * (r + WING["span"] / 2), 0))  # top of stroke
         m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=axis, point=point),
                 inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"), pose=H0,
-                drive=ph.Velocity(profiles.cosine(FLAP_AMP, FLAP_FREQ, quantity="angle")),
-                shape={"plate": (WING["span"], WING["chord"], "y")})
+                drive=ph.Velocity(profiles.cosine(FLAP_AMP, FLAP_FREQ, quantity="angle")))
         y0 = WING["span"] / 2 - SUBWING["span"] / 2  # outer ends flush when retracted
         m.child(f"subwing_{side}", parent=f"wing_{side}", joint=ph.Prismatic(axis=(0, s, 0)),
                 inertia=inertia.plate(SUBWING["mass"], SUBWING["span"], SUBWING["chord"], "y"),
                 pose=ph.pose((0, s * y0, 0)),
-                drive=ph.Velocity(profiles.cosine(-EXT / 2, 2 * FLAP_FREQ, offset=EXT / 2, quantity="angle")),
-                shape={"plate": (SUBWING["span"], SUBWING["chord"], "y")})
+                drive=ph.Velocity(profiles.cosine(-EXT / 2, 2 * FLAP_FREQ, offset=EXT / 2, quantity="angle")))
     m.child("tail", parent="body", joint=ph.Fixed(),
             inertia=inertia.plate(TAIL["mass"], TAIL["span"], TAIL["chord"], "y"),
-            pose=ph.pose((-BODY["length"] / 2 - TAIL["chord"] / 2, 0, 0)),
-            shape={"plate": (TAIL["span"], TAIL["chord"], "y")})
+            pose=ph.pose((-BODY["length"] / 2 - TAIL["chord"] / 2, 0, 0)))
     m.child("rudder", parent="tail", joint=ph.Fixed(),
             inertia=inertia.plate(RUDDER["mass"], RUDDER["height"], RUDDER["chord"], "z", "x"),
-            pose=ph.pose((0, 0, RUDDER["height"] / 2)),
-            shape={"plate": (RUDDER["height"], RUDDER["chord"], "z")})
+            pose=ph.pose((0, 0, RUDDER["height"] / 2)))
     if variant == "5.4":
         m.testbed(free=("z",))
     m.compensate_gravity()

@@ -103,10 +103,11 @@ def test_universal_joint_and_chain_give_the_same_motion():
 
 
 def test_joint_types_costs():
-    """The chain costs two more links, two more joints and two more states (their work)."""
+    """The chain costs two more links and two more joints, and no more states (the drives'
+    work is one state) or algebraic unknowns."""
     ua, _ = joint_types.cost("universal", 0.2, repeat=1)
     ch, _ = joint_types.cost("chain", 0.2, repeat=1)
-    assert (ch["links"] - ua["links"], ch["joints"] - ua["joints"], ch["states"] - ua["states"]) == (2, 2, 2)
+    assert (ch["links"] - ua["links"], ch["joints"] - ua["joints"], ch["states"] - ua["states"]) == (2, 2, 0)
     assert ch["algebraic_unknowns"] == ua["algebraic_unknowns"] == 6
 
 

@@ -122,7 +122,7 @@ def test_all_prescribed_reproduces_simulate():
     sim = ph.simulate(arm(PRESCRIBED), 2.0, 0.1, rtol=1e-12, atol=1e-14)
     grid = sol.result.t[::5]                    # (d + 1) samples per interval: the grid points
     assert np.allclose(grid, sim.t)
-    for key in ("pose/base", "q/testbed.rz", "effort/upper", "work/fore"):
+    for key in ("pose/base", "q/testbed.rz", "effort/upper", "power/fore"):
         assert np.allclose(sol.result[key][::5], sim[key], atol=1e-8), key
     assert isinstance(sol.result, ph.Result) and sol.result.meta["status"] == "Solve_Succeeded"
 
@@ -154,6 +154,34 @@ def test_inertial_turn_is_found_and_verified():
     auto = turn_problem().transcribe(ocp.DirectCollocation(N=10, degree=3), ocp.Ipopt(structured=False)).solve(GUESS)
     assert np.isclose(auto.objective, turn_problem().solve(ocp.DirectCollocation(N=10), guess=GUESS).objective,
                       rtol=1e-6)
+
+
+def test_initial_guess_satisfies_the_collocation_equations():
+    """A simulated guess is sampled at the collocation points by cubic Hermite interpolation
+    on the DAE's own rates, and its algebraic unknowns solved there: the algebraic rows hold
+    to round-off, the collocation rows to the collocation's own error, falling at high order
+    with N (linear interpolation left residuals of order one)."""
+    from phocp.ocp.solution import initial_guess
+    worst = []
+    for N in (10, 20):
+        tr = turn_problem().transcribe(ocp.DirectCollocation(N=N, degree=3))
+        nlp = tr.functions["nlp"]
+        g = np.array(ca.Function("g", [nlp["x"]], [nlp["g"]])(initial_guess(tr, GUESS)[0] / tr.scale)).ravel()
+        rows: dict = {}
+        for name, a, b in tr.groups:   # each group recurs interval by interval
+            rows[name] = max(rows.get(name, 0.0), np.abs(g[a:b]).max())
+        assert rows["algebraic"] < 1e-12
+        worst.append(max(rows["collocation"], rows["continuity"]))
+    assert worst[1] < worst[0] / 8 and worst[1] < 1e-2, worst
+
+
+def test_by_interval_breaks_lines_at_the_grid_points():
+    sol = turn_problem().solve(ocp.DirectCollocation(N=6, degree=2), guess=GUESS)
+    v = sol.verify(substeps=4)
+    e = ocp.by_interval(sol, v.result, v.result.effort("fore"))
+    gaps = np.flatnonzero(np.isnan(e))
+    assert np.allclose(v.result.t[gaps], np.arange(1, 6) * 2.0 / 6)
+    assert np.all(np.isfinite(np.delete(e, gaps)))
 
 
 def test_positive_work_with_slacks_and_bounds():
@@ -295,7 +323,7 @@ def test_free_flying_parent_turns_by_its_rpy_yaw():
     p.bounds("upper", q=(-1.5, 1.5)).bounds("fore", q=(-2.0, 2.0)).periodic()
     p.final(yaw=0.05, position={"z": 0.0}).minimize(ocp.Smoothness())
     tr = p.transcribe(ocp.DirectCollocation(N=10, degree=3))
-    assert [tr.system.x_names[i] for i in tr.quadratures] == ["pos:base[0]", "pos:base[1]", "work:upper", "work:fore"]
+    assert [tr.system.x_names[i] for i in tr.quadratures] == ["pos:base[0]", "pos:base[1]", "work:total"]
     sol = tr.solve(GUESS)
     assert np.isclose(ocp.turn(sol.result), 0.05, atol=1e-8) and abs(sol.result.position("base")[-1, 2]) < 1e-9
     assert sol.verify().max_abs < 1e-5

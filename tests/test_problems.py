@@ -79,7 +79,8 @@ def test_readme_gallery_is_current(monkeypatch):
 
 def test_failed_run_keeps_its_result_and_exits_non_zero(tmp_path, monkeypatch, capsys):
     """A problem whose simulation fails: phocp run says why, saves what was computed in
-    OUT/partial, and exits 1."""
+    OUT.failed/partial beside the good results in OUT, which it leaves as they were, and
+    exits 1; a complete run then replaces OUT as a whole."""
     import types
 
     import phocp as ph
@@ -95,7 +96,21 @@ def test_failed_run_keeps_its_result_and_exits_non_zero(tmp_path, monkeypatch, c
 
     monkeypatch.setattr(cli, "problems", lambda: {"breaks": "a run that fails"})
     monkeypatch.setitem(__import__("sys").modules, "phocp.problems.breaks", types.SimpleNamespace(main=main))
-    assert cli.main(["run", "breaks", "--out", str(tmp_path)]) == 1
+    out = tmp_path / "breaks"
+    out.mkdir()
+    (out / "summary.json").write_text("good")
+    assert cli.main(["run", "breaks", "--out", str(out)]) == 1
     assert "failed between t = 0.3" in capsys.readouterr().err
-    kept = ph.load_result(tmp_path / "partial")
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert (out / "summary.json").read_text() == "good"
+    kept = ph.load_result(tmp_path / "breaks.failed" / "partial")
     assert kept.t[-1] == pytest.approx(0.3) and kept.meta["status"].startswith("failed")
+
+    def main(argv):  # a complete run: its directory replaces the old one whole
+        out = argv[argv.index("--out") + 1]
+        (__import__("pathlib").Path(out) / "new.txt").write_text("new")
+
+    monkeypatch.setitem(__import__("sys").modules, "phocp.problems.breaks", types.SimpleNamespace(main=main))
+    assert cli.main(["run", "breaks", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["new.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["breaks", "breaks.failed"]

@@ -18,9 +18,11 @@ problem reported at once), :mod:`~phocp.ocp.signals` (quantities by name for pat
 conditions), :mod:`~phocp.ocp.collocation` (the polynomials), :mod:`~phocp.ocp.scaling`
 (typical magnitudes from a probe), :mod:`~phocp.ocp.transcription` (the NLP),
 :mod:`~phocp.ocp.nlp` (its exact derivatives from blocks), :mod:`~phocp.ocp.solution`
-(results, guesses, verification).
+(results, guesses, verification), :mod:`~phocp.ocp.outcome` (the summary keys every problem
+records, plots by interval).
 """
 from .collocation import DirectCollocation
+from .outcome import by_interval, outcome
 from .problem import (EffortSquared, FinalTime, FreeTime, PositiveWork, Problem, ProblemError,
                       Smoothness, Term)
 from .solution import (OptimizationError, Solution, SolveStats, Verification, initial_guess,
@@ -31,4 +33,4 @@ from .transcription import Ipopt, Transcription
 __all__ = ["Problem", "ProblemError", "FreeTime", "DirectCollocation", "Ipopt", "Transcription",
            "Signals", "Term", "PositiveWork", "EffortSquared", "Smoothness", "FinalTime",
            "Solution", "SolveStats", "Verification", "OptimizationError", "initial_guess",
-           "positive_work", "turn"]
+           "positive_work", "turn", "outcome", "by_interval"]

@@ -27,7 +27,7 @@ from ..model import Model
 __all__ = ["Coordinate", "Handover", "hand_over", "JOINT_KEYS", "BODY_KEYS"]
 
 JOINT_KEYS = ("q", "qdot", "qddot", "effort")
-SUMMED_KEYS = ("power_residual", "work")
+SUMMED_KEYS = ("power_residual", "power")
 BODY_KEYS = ("pose", "twist", "twist_rate", "momentum", "momentum_world", "wrench", "kinetic", "potential")
 
 

@@ -5,6 +5,15 @@ variables span angles of 0.1 rad, joint accelerations of 1000 rad/s^2, test-bed
 translations of 0.1 mm and objectives of 1e-4 J. Unscaled, the Hessian's small entries
 make IPOPT correct its inertia at almost every iteration and the solves take two to
 three times the iterations. The magnitudes come from a probe simulation (below).
+
+The objective is scaled to about one *per slack pair* of :class:`PositiveWork` (its probe
+value divided by the number of pairs ``s >= 0``, ``s >= P``), not to about one in all. The
+barrier adds about ``mu`` per pair to the objective, and every slack floats ``mu / c``
+above ``max(0, P)``, ``c`` its weight in the scaled objective; with the objective about one
+in all, the 2 N d n_s pairs (1920 on bat_turn) outweighed the work itself until
+``mu < 1e-6``: IPOPT took 72 iterations on bat_turn, half of them at barriers whose
+optimum was far from the NLP's; scaled per pair, 43. Problems without slacks keep the
+objective at about one.
 """
 from __future__ import annotations
 
@@ -25,7 +34,7 @@ def probe_scales(ctx, T0: float, physical: ca.Function, ns: int) -> dict:
     scaled by their largest value in the probe, floored at 1e-2 of the controls'
     typical angle, rate or acceleration (``a``, ``a w``, ``a w^2``) for their kind;
     controls by ``a w^2 / 2``; algebraic rows by the composite inertia's diagonal times
-    their unknown's scale; the objective by its value on the probe."""
+    their unknown's scale; the objective by its value on the probe, per slack pair."""
     from ..simulate import simulate
     sys, w = ctx.sys, 2 * np.pi / T0
     controls = sorted(ctx.h.controls, key=lambda c: ctx.u_index(c))
@@ -84,4 +93,13 @@ def probe_scales(ctx, T0: float, physical: ca.Function, ns: int) -> dict:
     Mz = np.abs(np.diag(np.array(M(0.0, sys.x0, np.zeros(len(sys.z_names)),
                                    np.zeros(len(sys.u_names))), dtype=float))) if len(sys.z_names) else np.zeros(0)
     salg = np.maximum(Mz * sz, 1e-12)
-    return {"x": sx, "z": sz, "u": su, "s": ss, "alg": salg, "J": max(abs(J), 1e-12), "T": T0}
+    # per slack pair, not in all (module docstring)
+    pairs = 2 * ns * ctx.method.N * ctx.method.degree
+    scales = {"x": sx, "z": sz, "u": su, "s": ss, "alg": salg, "J": max(abs(J), 1e-12) / max(pairs, 1)}
+    return {**{k: _power_of_two(v) for k, v in scales.items()}, "T": T0}
+
+
+def _power_of_two(v):
+    """A scale rounded to the nearest power of two: exact to apply, and the same NLP for
+    probes that differ by the integrator's error."""
+    return 2.0 ** np.round(np.log2(v))

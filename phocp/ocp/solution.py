@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
+from scipy.interpolate import CubicHermiteSpline
 
 from .. import __version__
 from ..profiles import Profile
@@ -251,22 +252,30 @@ def _simulated_guess(tr, inputs: dict) -> np.ndarray:
                    inputs=inputs, progress=False)
     tc = tr.times(T)
     tg = np.linspace(0.0, T, N + 1)
-    X, Z = np.asarray(res["x"]), np.asarray(res["z"]).reshape(len(res.t), len(sys.z_names))
-
-    def at(A, ts):
-        return np.stack([np.interp(ts, res.t, A[:, i]) for i in range(A.shape[1])], axis=-1) \
-            if A.shape[1] else np.zeros(ts.shape + (0,))
+    n = len(res.t)
+    X = np.asarray(res["x"])
+    Z = np.asarray(res["z"]).reshape(n, len(sys.z_names))
+    U = np.asarray(res["u"]).reshape(n, len(sys.u_names))
+    # the states between the samples: cubic Hermite through their values and the DAE's own
+    # rates (fourth order; linear interpolation left collocation residuals of order one)
+    dae = sys.dae
+    rates = ca.Function("rates", [dae["t"], dae["x"], dae["z"], dae["u"]], [dae["ode"]]).map(n)
+    Xdot = np.array(rates(res.t.reshape(1, -1), X.T, Z.T, U.T)).T
+    spline = CubicHermiteSpline(res.t, X, Xdot, axis=0)
     w = np.zeros(L.n_w)
-    w[L.X] = at(X, tg)[:, tr.xc]
-    w[L.Xc] = at(X, tc)[..., tr.xc]
-    w[L.Zc] = at(Z, tc)
+    w[L.X] = spline(tg)[:, tr.xc]
+    Xc = spline(tc.ravel())
     t_sym = ca.SX.sym("t")
     u_expr = [None] * len(sys.u_names)
     for c in tr.handover.controls:
         u_expr[sys.u_names.index(c.state("u"))] = inputs[c.internal][c.internal_index](t_sym)
+    Uc = np.zeros((N * d, len(sys.u_names)))
     if u_expr:
         u_of = ca.Function("u_of", [t_sym], [ca.vertcat(*u_expr)])
-        w[L.Uc] = np.array(u_of.map(N * d)(tc.reshape(1, -1))).T.reshape(N, d, -1)
+        Uc = np.array(u_of.map(N * d)(tc.reshape(1, -1))).T
+        w[L.Uc] = Uc.reshape(N, d, -1)
+    w[L.Xc] = Xc[:, tr.xc].reshape(N, d, -1)
+    w[L.Zc] = sys.solve_z(tc.ravel(), Xc, Uc).reshape(N, d, -1)
     if L.T is not None:
         w[L.T] = T
     if L.Sc.size:
