@@ -2,18 +2,27 @@
 
 Two integrators, one set of equations (the two passes of :mod:`phocp.assemble`):
 
-- ``"idas"``: the implicit index-1 DAE itself (x, z, ode, alg), BDF;
+- ``"idas"``: the implicit index-1 DAE itself (x, z, ode, alg), BDF. The accelerations z
+  are left out of its error test (they follow from x); with them in, IDAS fails on the
+  flexible wings at tight tolerances. Its error per rtol is then 10-100 times CVODES's
+  (base_flapping: energy balance 2e-5 of the peak kinetic energy at rtol 1e-8, 3e-7 at
+  1e-10), so ask it for a tighter rtol;
 - ``"cvodes"``: the explicit form, z solved in closed form (the articulated-body recursion,
-  or a dense solve for motor-driven models), integrated with CVODES's Adams method, which
-  suits these non-stiff models best (several times faster at the same accuracy);
-- ``"cvodes-bdf"``: the same with BDF, for stiff models (chains of spring-damper joints).
+  or a dense solve for motor-driven models), integrated with CVODES's Adams method and a
+  fixed-point corrector, which suit these non-stiff models best (no Jacobian: 3-4 times
+  faster than Newton's corrector on the flexible wings at the same accuracy);
+- ``"cvodes-bdf"``: the same with BDF and Newton, for stiff models (chains of stiff
+  spring-damper joints).
 
 ``method="auto"`` takes CVODES whenever the explicit form is cheap (the articulated-body
 recursion for any tree whose drives are not motors, or few unknowns), with BDF when the
-model is stiff (a fast mode at the start, see :data:`STIFF_RATE`), and IDAS otherwise. The horizon is integrated in segments by one integrator whose time is shifted
-by a parameter; each segment starts from consistent algebraic values (one linear solve),
-and what the finished segments computed is kept if a later one fails or the user
-interrupts the run.
+model is stiff (a fast mode at the start, see :data:`STIFF_RATE`), and IDAS otherwise.
+The horizon is integrated in segments by one integrator whose time is shifted by a
+parameter; each segment starts from consistent algebraic values (one linear solve), and
+what the finished segments computed is kept if a later one fails or the user interrupts
+the run. The integrators (and the compiled functions, with ``compile=True``) are kept in
+the :class:`System`, so the next run of the same model with the same settings builds
+nothing; the outputs are computed when the result is first read.
 """
 from __future__ import annotations
 
@@ -189,7 +198,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if x.shape != system.x0.shape or not np.all(np.isfinite(x)):
         raise ValueError(f"simulate: x0 must be {system.x0.size} finite numbers in the order of "
                          f"system.x_names, got shape {x.shape}")
-    system.consistent_z(0.0, x, u_of(0.0))  # refuses a singular model before integrating
+    # refuses a singular model before integrating
+    _cached(system, ("start", x.tobytes()), cache, lambda: system.consistent_z(0.0, x, u_of(0.0)))
     if method == "auto":
         method = _cached(system, ("auto", x.tobytes()), cache,
                          lambda: _auto_method(system, x, np.array(u_of(0.0)).reshape(-1)))
@@ -197,7 +207,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     meta = {"model": system.name, "phocp_version": __version__, "method": method, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
             "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
-            "model_description": system.model.describe()}
+            "model_description": _cached(system, ("describe",), True, system.model.describe)}
     start = time.perf_counter()
     k, error = 0, None
     if x.size == 0:  # nothing moves: the outputs are the same at every time
@@ -219,8 +229,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
                 per = max(1, m // 8)  # keep what can be had: retry in shorter segments
                 F = _shifted_integrator(system, method, grid[:per + 1], opts, u_of, compile, cache)
                 continue
-            xs.append(xf[1:])
-            x = xs[-1][-1]
+            xs = [xf] if k == 0 else xs + [xf[1:]]  # xf starts at the segment's start
+            x = xf[-1]
             k += m
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
@@ -275,8 +285,8 @@ def _progress(show: bool | None, start: float, frac: float, name: str) -> None:
 def _collect(system: System, t, xs, u_of, meta, start, status, compile=False) -> Result:
     """The result: the states at the samples, and the outputs (:meth:`System.sample`)
     computed when first read."""
-    X = np.vstack(xs)[:len(t)]
-    U = evaluate(u_of.map(len(t)), t)[0]
+    X = xs[0] if len(xs) == 1 else np.vstack(xs)
+    U = evaluate(u_of.map(len(t)), t)[0] if system.u_names else np.zeros((len(t), 0))
     meta = dict(meta, status=status, wall_time_s=time.perf_counter() - start)
     return Result(t, {"x": X, "u": U}, meta,
                   more=lambda: system.sample(t, X, U, compile=compile))

@@ -70,7 +70,8 @@ def measure(body: str, theta0: float, periods: float = 2.0):
     zeros = zeros[zeros > 1e-6]
     T_sim = 2 * zeros[-1] / len(zeros)  # the k-th zero of the rate falls at k T / 2
     return {"body": body, "theta0": theta0, "period_exact": float(T_exact),
-            "period_sim": float(T_sim), "rel_error": float(abs(T_sim - T_exact) / T_exact)}, res
+            "period_sim": float(T_sim), "rel_error": float(abs(T_sim - T_exact) / T_exact),
+            "energy_balance_max_rel": float(np.abs(res.energy_balance()).max() / res.kinetic().max())}, res
 
 
 def headline(m: dict) -> str:
@@ -91,6 +92,7 @@ def main(argv=None) -> dict:
     metrics = {
         "cases": cases,
         "rel_error_max": max(c["rel_error"] for c in cases),
+        "energy_balance_max_rel": max(c["energy_balance_max_rel"] for c in cases),
         "small_angle_period_rod": float(2 * np.pi * np.sqrt(2 * LENGTH / (3 * G0))),
         "thesis_prediction": 1.4187, "thesis_measured": 1.4122,
         "wall_time_s": timer.s,

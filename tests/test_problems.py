@@ -59,8 +59,14 @@ def test_committed_results_are_current(name, tmp_path):
 
 
 def test_every_problem_has_committed_results():
+    """Each problem has its summary and an animation under 1 MB; every simulation closes its
+    energy balance (the optimal-control problems verify by re-simulation instead)."""
     for name in PROBLEMS:
-        assert (ROOT / "results" / name / "summary.json").exists(), name
+        out = ROOT / "results" / name
+        metrics = json.loads((out / "summary.json").read_text())["metrics"]
+        assert (out / "animation.gif").stat().st_size < 2 ** 20, name
+        if "ipopt_status" not in metrics:
+            assert metrics["energy_balance_max_rel"] < 1e-7, name
 
 
 def test_unknown_problem_is_refused(capsys):

@@ -403,10 +403,10 @@ def test_a_mirror_symmetric_tree_never_rolls_or_yaws(model):
 
 def test_base_flapping_energy_balance_has_no_secular_drift_over_100_s():
     """100 s of base flapping in zero gravity at rtol 1e-10, atol 1e-14: the energy balance
-    stays below 1e-8 of the peak kinetic energy (measured 5.7e-9), and it does not grow:
+    stays below 1e-8 of the peak kinetic energy (measured 2.8e-9), and it does not grow:
     its largest excursion over the last 25 s is within twice that over the first 25 s
     (measured ratio 1.00): the error is a bounded oscillation, not an accumulation. The
-    world momentum drifts by 1.6e-10 of the body's (asserted: 1e-9, as in test_physics)."""
+    world momentum drifts by 5e-11 of the body's (asserted: 1e-9, as in test_physics)."""
     res = ph.simulate(base_flapping.build(gravity=0.0, compensate=False), 100.0, 0.01,
                       rtol=1e-10, atol=1e-14, progress=False)
     balance = np.abs(res.energy_balance())

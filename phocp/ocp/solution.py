@@ -121,10 +121,14 @@ class Solution:
 
 
 # -- solving ------------------------------------------------------------------------------
-# IPOPT's warm start from a neighbour's primal-dual optimum: a small barrier to restart
-# from (1e-3; smaller ones, with the optimum's active bounds barely pushed inside, took
-# three times the iterations on the bat's target map)
-WARM_START = {"warm_start_init_point": "yes", "mu_init": 1e-3}
+# IPOPT's warm start from a neighbour's primal-dual optimum. What matters is how far the
+# bound multipliers are pushed from zero (mu_init is not read under the adaptive barrier
+# update): 0.3 lets IPOPT leave the neighbour's set of active limits. On the bat's target
+# map, 431 iterations against 613 for cold solves, every target at least as good as its
+# cold solve; IPOPT's default push (1e-3) took 729 and fell into worse local optima at
+# three targets. Neighbouring values (0.2, 0.5) miss that at one target: which local
+# optimum a warm start reaches is partly chance.
+WARM_START = {"warm_start_init_point": "yes", "warm_start_mult_bound_push": 0.3}
 
 def solve(tr, guess=None) -> Solution:
     """Solve transcription ``tr`` from ``guess`` (see :func:`initial_guess`)."""
