@@ -79,9 +79,10 @@ def _run(name: str, rest: list[str]) -> Path:
     place only when the run is complete, so a failed or interrupted run never leaves a
     half-written ``results/NAME/``: what it wrote, and the result it kept, go to
     ``NAME.failed/`` instead (the exception's ``kept``)."""
-    i = rest.index("--out") if "--out" in rest[:-1] else None
-    out = Path(rest[i + 1]) if i is not None else Path("results") / name
-    rest = rest[:i] + rest[i + 2:] if i is not None else rest
+    given = argparse.ArgumentParser(add_help=False)
+    given.add_argument("--out", default=None)
+    given, rest = given.parse_known_args(rest)
+    out = Path(given.out) if given.out is not None else Path("results") / name
     stage, old, failed = (out.with_name(f"{p}{out.name}{s}") for p, s in
                           ((".", ".incoming"), (".", ".old"), ("", ".failed")))
     for d in (stage, old):
@@ -89,6 +90,9 @@ def _run(name: str, rest: list[str]) -> Path:
     stage.mkdir(parents=True)
     try:
         importlib.import_module(f"phocp.problems.{name}").main([*rest, "--out", str(stage)])
+    except SystemExit:  # --help or a bad option: nothing ran
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
     except (Exception, KeyboardInterrupt) as exc:
         if getattr(exc, "result", None) is not None:
             exc.result.save(stage / "partial")

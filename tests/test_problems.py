@@ -69,6 +69,13 @@ def test_every_problem_has_committed_results():
             assert metrics["energy_balance_max_rel"] < 1e-7, name
 
 
+def test_a_bad_option_leaves_nothing_behind(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["run", "pendulum", "--out", str(tmp_path / "p"), "--bogus"])
+    assert "unrecognized arguments: --bogus" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_unknown_problem_is_refused(capsys):
     assert cli.main(["run", "no_such_problem"]) == 2
     err = capsys.readouterr().err
