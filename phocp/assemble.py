@@ -402,11 +402,12 @@ def assemble(model: Model) -> System:
            "ode": ca.vertcat(*[v.rates[label] for label, _ in v.x]), "alg": alg}
 
     # outputs, one flat vector sliced by layout
-    ys, layout = [], {}
+    ys, layout, size = [], {}, [0]  # size: the entries so far
 
     def out(key, expr):
         expr = ca.SX(expr)
-        layout[key] = (sum(int(y.numel()) for y in ys), expr.shape)
+        layout[key] = (size[0], expr.shape)
+        size[0] += expr.numel()
         ys.append(ca.vec(expr))
 
     user = [i for i, L in enumerate(links) if not L.stand]
