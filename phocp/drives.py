@@ -58,20 +58,25 @@ def _components(p) -> tuple:
     return tuple(p) if isinstance(p, (list, tuple)) else (p,)
 
 
-def _check_time_function(fn, what: str) -> list[str]:
-    t = ca.SX.sym("t")
+def _check_function(fn, what: str, dof: int = 0) -> list[str]:
+    """Problems of a user function: ``fn(t)`` of time alone returning a scalar (``dof = 0``),
+    or an effort ``fn(t, q, qdot)`` returning ``dof`` values; finite at t = 0 (and rest)."""
+    t, q, qd = ca.SX.sym("t"), ca.SX.sym("q", dof), ca.SX.sym("qdot", dof)
+    args, call, size = ([t], "", 1) if dof == 0 else ([t, q, qd], " fn(t, q, qdot)", dof)
     try:
-        e = ca.SX(fn(t))
-    except Exception as exc:  # a user function that cannot take a CasADi symbol
-        return [f"{what}: cannot be evaluated on a CasADi time symbol ({exc})"]
-    if e.numel() != 1:
-        return [f"{what}: must return a scalar, got shape {e.shape}"]
-    extra = [s.name() for s in ca.symvar(e) if not ca.is_equal(s, t)]
+        e = ca.SX(ca.vertcat(fn(*args)))
+    except Exception as exc:  # a user function that cannot take CasADi symbols
+        return [f"{what}:{call} cannot be evaluated on CasADi symbols ({exc})"]
+    if e.numel() != size:
+        return [f"{what}:{call} must return {size} value(s), got shape {e.shape}"]
+    extra = [s.name() for s in ca.symvar(e) if not any(ca.depends_on(a, s) for a in args)]
     if extra:
-        return [f"{what}: must be a function of time alone, depends on {extra}"]
-    v = float(ca.Function("f", [t], [e])(0.0))
-    if not np.isfinite(v):
-        return [f"{what}: evaluates to {v} at t = 0"]
+        return [f"{what}: must be a function of {'time alone' if dof == 0 else 't, q and qdot'}, "
+                f"depends on {extra}"]
+    v = np.array(ca.Function("f", args, [e])(*[0.0 * np.ones(a.numel()) for a in args])).ravel()
+    if not np.all(np.isfinite(v)):
+        at = "t = 0" if dof == 0 else "t = 0 (q = qdot = 0)"
+        return [f"{what}: evaluates to {v[~np.isfinite(v)][0]} at {at}"]
     return []
 
 
@@ -112,7 +117,7 @@ class Velocity(Drive):
                 out.append(f"{what}: Velocity needs a profile or function of t, got {p!r}")
             else:
                 fn = p.derivative() if isinstance(p, Profile) and p.quantity == "angle" else p
-                out += _check_time_function(fn, what)
+                out += _check_function(fn, what)
         return out
 
 
@@ -135,7 +140,13 @@ class Effort(Drive):
         parts = _components(self.fn)
         if not all(callable(p) for p in parts):
             return [f"drive of {name!r}: Effort needs a profile or fn(t, q, qdot), got {self.fn!r}"]
-        return super().problems(name, dof)
+        out, what = super().problems(name, dof), f"drive of {name!r}"
+        if out:
+            return out
+        if not isinstance(self.fn, (list, tuple, Profile)):
+            return _check_function(self.fn, what, dof)
+        return [m for k, p in enumerate(parts)
+                for m in _check_function(p, what + (f" (component {k})" if dof > 1 else ""))]
 
 
 @dataclass(frozen=True)
@@ -245,7 +256,7 @@ class DCMotor(Drive):
         if self.source is None or not callable(self.source):
             out.append(f"motor {self.name!r}: needs a source=VoltageSource(profile)")
         else:
-            out += _check_time_function(self.source, f"voltage of motor {self.name!r}")
+            out += _check_function(self.source, f"voltage of motor {self.name!r}")
         return out
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -239,10 +240,16 @@ def load_result(path) -> Result:
                                     f"and a .json written by Result.save)")
     try:
         meta = json.loads(js.read_text())
+    except (ValueError, OSError) as exc:
+        raise ValueError(f"load_result: cannot read {js} as JSON: {exc}") from None
+    if not zipfile.is_zipfile(npz):
+        raise ValueError(f"load_result: {npz} is not an .npz archive (truncated, or not written "
+                         f"by Result.save)")
+    try:
         with np.load(npz, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (ValueError, OSError, json.JSONDecodeError) as exc:
-        raise ValueError(f"load_result: cannot read {path}: {exc}") from None
+    except (ValueError, OSError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"load_result: cannot read {npz}: {exc}") from None
     if meta.get("format") != _FORMAT or "t" not in arrays:
         raise ValueError(f"load_result: {path} is not a phocp result (format "
                          f"{meta.get('format')!r}, expected {_FORMAT!r})")

@@ -48,23 +48,13 @@ def headline(m: dict) -> str:
             f"{m['ipopt_iterations']} IPOPT iterations in all")
 
 
-def main(argv=None) -> dict:
-    args = report.parse_args("bat_turn_map", argv, __doc__)
-    viz.use_backend(not args.no_show)
-    targets = QUICK_TARGETS_DEG if args.quick else TARGETS_DEG
-    method = ocp.DirectCollocation(N=bat_turn.QUICK_N if args.quick else bat_turn.N,
-                                   degree=bat_turn.DEGREE, scheme=bat_turn.SCHEME)
-    rows, guess = [], _bat.hand_guess()
-    with report.Timer() as timer:
-        for target in targets:
-            sol = bat_turn.solve(target, method, guess=guess)
-            m, last = bat_turn.measure(sol)
-            rows.append(dict(m, target_deg=target))
-            guess = sol
-        hand = bat_rotate.hand_profile_metrics()
+def summarise(args, method, rows: list[dict], hand: dict, **extra) -> dict:
+    """Write the summary of the targets solved so far (all of them, or those before a failed
+    or interrupted one: ``complete`` says which) and return its metrics."""
     statuses = [r["ipopt_status"] for r in rows]
     metrics = {
-        "targets_deg": list(targets),
+        "complete": len(rows) == len(args.targets),
+        "targets_deg": [r["target_deg"] for r in rows],
         "positive_work_J": [r["positive_work_J"] for r in rows],
         "objective": [r["objective"] for r in rows],
         "achieved": [r["achieved"] for r in rows],
@@ -74,18 +64,41 @@ def main(argv=None) -> dict:
         "ipopt_status": next((s for s in statuses if s != "Solve_Succeeded"), "Solve_Succeeded"),
         "ipopt_iterations": int(sum(r["ipopt_iterations"] for r in rows)),
         "solve_time_s": float(sum(r["solve_time_s"] for r in rows)),
-        "verify_max_abs": float(max(r["verify_max_abs"] for r in rows)),
+        "verify_max_abs": float(max((r["verify_max_abs"] for r in rows), default=np.nan)),
         "intervals": method.N, "degree": method.degree,
         "hand_profile_yaw_per_beat_deg": hand["yaw_per_beat_deg"],
         "hand_profile_work": hand["positive_work_per_beat_J"],
-        "wall_time_s": timer.s,
+        **extra,
     }
     report.write_summary(args, metrics,
                          {"bat": _bat.describe(), "controls": list(_bat.CONTROLS),
                           "objective": "positive work (slacks) + jerk", "jerk_weight": bat_turn.JERK_WEIGHT},
                          {"transcription": f"direct collocation, {bat_turn.SCHEME}", "N": method.N,
                           "degree": method.degree, "warm_start": "previous target's optimum (primal and dual)",
-                          "first_guess": "the thesis's hand-made profiles"})
+                          "first_guess": "the thesis's hand-made profiles", "targets_deg": list(args.targets)})
+    return metrics
+
+
+def main(argv=None) -> dict:
+    args = report.parse_args("bat_turn_map", argv, __doc__)
+    viz.use_backend(not args.no_show)
+    args.targets = QUICK_TARGETS_DEG if args.quick else TARGETS_DEG
+    method = ocp.DirectCollocation(N=bat_turn.QUICK_N if args.quick else bat_turn.N,
+                                   degree=bat_turn.DEGREE, scheme=bat_turn.SCHEME)
+    rows, guess = [], _bat.hand_guess()
+    with report.Timer() as timer:
+        hand = bat_rotate.hand_profile_metrics()
+        try:
+            for target in args.targets:
+                sol = bat_turn.solve(target, method, guess=guess)
+                m, last = bat_turn.measure(sol)
+                rows.append(dict(m, target_deg=target))
+                guess = sol
+        except (ocp.OptimizationError, KeyboardInterrupt):
+            summarise(args, method, rows, hand)  # keep the targets solved so far, then stop
+            raise
+    metrics = summarise(args, method, rows, hand, wall_time_s=timer.s)
+    targets = metrics["targets_deg"]
     fig = viz.overlay([
         ("positive work per wingbeat [mJ]", {
             "optimum (re-simulated)": (list(targets), 1e3 * np.array(metrics["positive_work_J"])),

@@ -122,3 +122,24 @@ def test_crank_that_cannot_close_is_refused():
     bad = ph.CrankRod(motor, crank=0.04, rod=0.01, lever=0.01, offset=(0.0, -0.05))
     with pytest.raises(ph.ModelError, match="does not close"):
         ph.assemble(hinge(bad))
+
+
+def test_interrupted_run_keeps_what_it_had(monkeypatch, tmp_path):
+    """Ctrl-C between two segments raises SimulationInterrupted (a KeyboardInterrupt) that
+    carries the samples computed so far, which can be saved and loaded."""
+    import importlib
+    sim = importlib.import_module("phocp.simulate")
+    calls = []
+
+    def progress(*args):
+        calls.append(args)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+    monkeypatch.setattr(sim, "_progress", progress)
+    with pytest.raises(ph.SimulationInterrupted) as e:
+        ph.simulate(hinge(ph.Effort(profiles.constant(1e-3))), 1.0, 0.05, segment=0.25)
+    res = e.value.result
+    assert res.t[-1] == pytest.approx(0.5) and len(res.t) == 11
+    assert res.meta["status"] == "interrupted at t = 0.5"
+    res.save(tmp_path / "partial")
+    assert np.array_equal(ph.load_result(tmp_path / "partial").q("arm"), res.q("arm"))

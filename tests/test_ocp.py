@@ -271,6 +271,41 @@ def test_infeasible_problem_raises_with_the_last_iterate():
     assert "the last iterate is kept" in str(e).lower()
 
 
+def test_ctrl_c_stops_ipopt_and_keeps_the_last_iterate():
+    """A SIGINT during IPOPT (here from a timer thread, as Ctrl-C would send it) raises
+    OptimizationInterrupted, a KeyboardInterrupt, carrying the last iterate as a Result."""
+    import dataclasses
+    import os
+    import signal
+    import threading
+    from phocp.ocp.solution import initial_guess, solve
+
+    class ctrl_c_after_start:  # the solver, with a Ctrl-C 0.3 s into the call
+        def __init__(self, solver):
+            self.solver = solver
+
+        def __call__(self, **args):
+            timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+            timer.start()
+            try:
+                return self.solver(**args)
+            finally:
+                timer.cancel()
+
+        def stats(self):
+            return self.solver.stats()
+    never = (("acceptable_tol", 1e-30), ("acceptable_iter", 1000))  # IPOPT runs until stopped
+    tr = turn_problem().transcribe(ocp.DirectCollocation(N=30, degree=3),
+                                   ocp.Ipopt(tol=1e-30, max_iter=1000, options=never))
+    tr = dataclasses.replace(tr, solver=ctrl_c_after_start(tr.solver))
+    with pytest.raises(ocp.OptimizationInterrupted) as err:
+        solve(tr, GUESS)
+    e = err.value
+    assert isinstance(e, KeyboardInterrupt) and 0 < e.stats.iterations < 1000
+    assert "interrupted by the user" in str(e) and isinstance(e.result, ph.Result)
+    assert not np.allclose(e.solution.w, initial_guess(tr, GUESS)[0])  # IPOPT had moved
+
+
 def test_solution_warm_starts_its_neighbour():
     method = ocp.DirectCollocation(N=10, degree=3)
     first = turn_problem(0.05).solve(method, guess=GUESS)
@@ -327,3 +362,22 @@ def test_free_flying_parent_turns_by_its_rpy_yaw():
     sol = tr.solve(GUESS)
     assert np.isclose(ocp.turn(sol.result), 0.05, atol=1e-8) and abs(sol.result.position("base")[-1, 2]) < 1e-9
     assert sol.verify().max_abs < 1e-5
+
+
+def test_target_map_keeps_the_solved_targets_when_stopped(tmp_path, monkeypatch):
+    """A Ctrl-C (or a failed solve) in the middle of bat_turn_map writes the summary of the
+    targets solved before it, marked incomplete, then propagates."""
+    import bat_turn_map  # problems/ is on sys.path (conftest.py)
+    real, calls = bat_turn_map.bat_turn.solve, []
+
+    def stopped_at_the_second(*args, **kw):
+        calls.append(args)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+    monkeypatch.setattr(bat_turn_map.bat_turn, "solve", stopped_at_the_second)
+    with pytest.raises(KeyboardInterrupt):
+        bat_turn_map.main(["--quick", "--no-show", "--out", str(tmp_path)])
+    m = json.loads((tmp_path / "summary.json").read_text())["metrics"]
+    assert m["complete"] is False and m["targets_deg"] == [bat_turn_map.QUICK_TARGETS_DEG[0]]
+    assert m["ipopt_status"] == "Solve_Succeeded" and len(m["positive_work_J"]) == 1

@@ -27,7 +27,10 @@ def test_names_are_checked(tmp_path):
         res.q("elbow")
     (tmp_path / "bad.npz").write_bytes(b"not a zip")
     (tmp_path / "bad.json").write_text("{}")
-    with pytest.raises(ValueError, match="cannot read"):
+    with pytest.raises(ValueError, match="not an .npz archive"):
+        ph.load_result(tmp_path / "bad")
+    (tmp_path / "bad.json").write_text("{truncated")
+    with pytest.raises(ValueError, match="as JSON"):
         ph.load_result(tmp_path / "bad")
     with pytest.raises(FileNotFoundError):
         ph.load_result(tmp_path / "missing")

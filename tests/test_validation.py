@@ -37,6 +37,10 @@ def refused(m, *words):
     (dict(drive=ph.Velocity(lambda t: np.nan + 0 * t)), ("'wing'", "nan")),
     (dict(drive=ph.Velocity(lambda t: t * ph.profiles.ca.SX.sym("y"))), ("'wing'", "time alone")),
     (dict(joint=ph.Fixed()), ("'wing'", "Fixed joint takes no drive")),
+    (dict(drive=ph.Effort(lambda t: t)), ("'wing'", "fn(t, q, qdot)", "positional")),
+    (dict(drive=ph.Effort(lambda t, q, qd: ph.profiles.ca.vertcat(q, qd))), ("'wing'", "1 value(s)")),
+    (dict(drive=ph.Effort(lambda t, q, qd: q * ph.profiles.ca.SX.sym("k"))), ("'wing'", "t, q and qdot", "'k'")),
+    (dict(drive=ph.Effort(lambda t, q, qd: 1 / qd)), ("'wing'", "inf", "qdot = 0")),
 ])
 def test_bad_child(child, words):
     refused(small(**child), *words)

@@ -11,7 +11,10 @@ Legendre, 2d - 1 for Radau).
 """
 from __future__ import annotations
 
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -24,8 +27,8 @@ from ..result import Result
 from ..simulate import simulate
 from .collocation import lagrange_basis
 
-__all__ = ["Solution", "SolveStats", "Verification", "OptimizationError", "solve",
-           "positive_work", "turn"]
+__all__ = ["Solution", "SolveStats", "Verification", "OptimizationError", "OptimizationInterrupted",
+           "solve", "positive_work", "turn"]
 
 
 class OptimizationError(RuntimeError):
@@ -38,6 +41,36 @@ class OptimizationError(RuntimeError):
         self.result = solution.result
         self.stats = solution.stats
         self.status = solution.stats.status
+
+
+class OptimizationInterrupted(KeyboardInterrupt):
+    """The user stopped IPOPT (Ctrl-C); ``solution`` and ``result`` hold the last iterate."""
+
+    def __init__(self, message: str, solution: "Solution"):
+        super().__init__(message)
+        self.solution, self.result, self.stats = solution, solution.result, solution.stats
+
+
+@contextmanager
+def _noting_interrupts():
+    """Note a Ctrl-C during the solve, then run the handler in place (Python's raises
+    KeyboardInterrupt, which CasADi turns into an exception inside IPOPT: it stops with the
+    last iterate and status ``NonIpopt_Exception_Thrown``); the note tells an interrupt apart
+    from other failures. Only the main thread can set a handler."""
+    noted = []
+    previous = signal.getsignal(signal.SIGINT)
+    if threading.current_thread() is not threading.main_thread() or not callable(previous):
+        yield noted
+        return
+
+    def note(signum, frame):
+        noted.append(True)
+        previous(signum, frame)
+    signal.signal(signal.SIGINT, note)
+    try:
+        yield noted
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @dataclass(frozen=True)
@@ -141,7 +174,8 @@ def solve(tr, guess=None) -> Solution:
         solver = ca.nlpsol("phocp_ocp_warm", "ipopt", tr.functions["nlp"], opts)
         args.update(lam_x0=lam_x, lam_g0=lam_g)
     start = time.perf_counter()
-    r = solver(**args)
+    with _noting_interrupts() as interrupted:
+        r = solver(**args)
     wall = time.perf_counter() - start
     st = solver.stats()
     w = tr.scale * np.array(r["x"]).reshape(-1)
@@ -154,6 +188,10 @@ def solve(tr, guess=None) -> Solution:
                        tr.layout.n_w, len(tr.lbg), timings)
     result = to_result(tr, w, stats)
     sol = Solution(tr, w, np.array(r["lam_g"]).reshape(-1), np.array(r["lam_x"]).reshape(-1), stats, result)
+    if interrupted:
+        raise OptimizationInterrupted(
+            f"{tr.statement.model.name}: IPOPT interrupted by the user after {stats.iterations} "
+            f"iterations; the last iterate is kept in .result and .solution", sol)
     if not stats.success:
         g = np.array(r["g"]).reshape(-1)
         viol = np.maximum(tr.lbg - g, g - tr.ubg)
