@@ -96,8 +96,9 @@ class PhocpSim:
         the method's dynamics and the output functions to C (unless phocp's disk cache has
         them); seconds."""
         t0 = time.perf_counter()
-        ph.simulate(self.system, 0.02, 0.01, rtol=1e-6, atol=1e-10, method=method,
-                    compile=self.compiles(method))
+        res = ph.simulate(self.system, 0.02, 0.01, rtol=1e-6, atol=1e-10, method=method,
+                          compile=self.compiles(method))
+        res.data  # the outputs are computed (and compiled) when first read: here, not in a run
         return time.perf_counter() - t0
 
     def compiles(self, method: str) -> bool:

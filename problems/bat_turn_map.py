@@ -48,12 +48,12 @@ def headline(m: dict) -> str:
             f"{m['ipopt_iterations']} IPOPT iterations in all")
 
 
-def summarise(args, method, rows: list[dict], hand: dict, **extra) -> dict:
+def summarise(args, method, targets, rows: list[dict], hand: dict, **extra) -> dict:
     """Write the summary of the targets solved so far (all of them, or those before a failed
     or interrupted one: ``complete`` says which) and return its metrics."""
     statuses = [r["ipopt_status"] for r in rows]
     metrics = {
-        "complete": len(rows) == len(args.targets),
+        "complete": len(rows) == len(targets),
         "targets_deg": [r["target_deg"] for r in rows],
         "positive_work_J": [r["positive_work_J"] for r in rows],
         "objective": [r["objective"] for r in rows],
@@ -75,30 +75,29 @@ def summarise(args, method, rows: list[dict], hand: dict, **extra) -> dict:
                           "objective": "positive work (slacks) + jerk", "jerk_weight": bat_turn.JERK_WEIGHT},
                          {"transcription": f"direct collocation, {bat_turn.SCHEME}", "N": method.N,
                           "degree": method.degree, "warm_start": "previous target's optimum (primal and dual)",
-                          "first_guess": "the thesis's hand-made profiles", "targets_deg": list(args.targets)})
+                          "first_guess": "the thesis's hand-made profiles", "targets_deg": list(targets)})
     return metrics
 
 
 def main(argv=None) -> dict:
     args = report.parse_args("bat_turn_map", argv, __doc__)
     viz.use_backend(not args.no_show)
-    args.targets = QUICK_TARGETS_DEG if args.quick else TARGETS_DEG
+    targets = QUICK_TARGETS_DEG if args.quick else TARGETS_DEG
     method = ocp.DirectCollocation(N=bat_turn.QUICK_N if args.quick else bat_turn.N,
                                    degree=bat_turn.DEGREE, scheme=bat_turn.SCHEME)
     rows, guess = [], _bat.hand_guess()
     with report.Timer() as timer:
         hand = bat_rotate.hand_profile_metrics()
         try:
-            for target in args.targets:
+            for target in targets:
                 sol = bat_turn.solve(target, method, guess=guess)
                 m, last = bat_turn.measure(sol)
                 rows.append(dict(m, target_deg=target))
                 guess = sol
         except (ocp.OptimizationError, KeyboardInterrupt):
-            summarise(args, method, rows, hand)  # keep the targets solved so far, then stop
+            summarise(args, method, targets, rows, hand)  # keep the targets solved so far, then stop
             raise
-    metrics = summarise(args, method, rows, hand, wall_time_s=timer.s)
-    targets = metrics["targets_deg"]
+    metrics = summarise(args, method, targets, rows, hand, wall_time_s=timer.s)
     fig = viz.overlay([
         ("positive work per wingbeat [mJ]", {
             "optimum (re-simulated)": (list(targets), 1e3 * np.array(metrics["positive_work_J"])),
