@@ -402,12 +402,13 @@ def assemble(model: Model) -> System:
            "ode": ca.vertcat(*[v.rates[label] for label, _ in v.x]), "alg": alg}
 
     # outputs, one flat vector sliced by layout
-    ys, layout, size = [], {}, [0]  # size: the entries so far
+    ys, layout, size = [], {}, 0  # size: the entries so far
 
     def out(key, expr):
+        nonlocal size
         expr = ca.SX(expr)
-        layout[key] = (size[0], expr.shape)
-        size[0] += expr.numel()
+        layout[key] = (size, expr.shape)
+        size += expr.numel()
         ys.append(ca.vec(expr))
 
     user = [i for i, L in enumerate(links) if not L.stand]

@@ -126,7 +126,8 @@ def test_crank_that_cannot_close_is_refused():
 
 def test_interrupted_run_keeps_what_it_had(monkeypatch, tmp_path):
     """Ctrl-C between two segments raises SimulationInterrupted (a KeyboardInterrupt) that
-    carries the samples computed so far, which can be saved and loaded."""
+    carries the samples computed so far: still the exact q = tau t^2 / (2 I) to the
+    integrator's tolerance, and the same after saving and loading."""
     import importlib
     sim = importlib.import_module("phocp.simulate")
     calls = []
@@ -137,9 +138,12 @@ def test_interrupted_run_keeps_what_it_had(monkeypatch, tmp_path):
             raise KeyboardInterrupt
     monkeypatch.setattr(sim, "_progress", progress)
     with pytest.raises(ph.SimulationInterrupted) as e:
-        ph.simulate(hinge(ph.Effort(profiles.constant(1e-3))), 1.0, 0.05, segment=0.25)
+        ph.simulate(hinge(ph.Effort(profiles.constant(0.01, "effort"))), 1.0, 0.05, segment=0.25,
+                    rtol=1e-12, atol=1e-14)
     res = e.value.result
     assert res.t[-1] == pytest.approx(0.5) and len(res.t) == 11
+    I = 0.3 * 0.4 ** 2 / 3
+    assert np.allclose(res.q("arm"), 0.01 * res.t ** 2 / (2 * I), rtol=1e-9, atol=1e-14)
     assert res.meta["status"] == "interrupted at t = 0.5"
     res.save(tmp_path / "partial")
     assert np.array_equal(ph.load_result(tmp_path / "partial").q("arm"), res.q("arm"))
