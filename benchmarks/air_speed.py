@@ -1,11 +1,14 @@
 """What the air costs: base_flapping (thesis 5.2, zero gravity) simulated 20 s in vacuum and
 with 8 strips per wing, in still air and in a 5 m/s head wind, at the same error targets.
+The body is free, so the wind blows it downstream (4.8 m/s after 20 s): the head-wind run
+starts in attached flow and ends close to still air.
 
 For each model and target (1e-6, 1e-9) the loosest rtol (a half-decade ladder, atol =
 rtol * 1e-4) whose error, the energy balance over the largest energy in it (the peak
 kinetic energy, or the work done, the air's included), is under the target; then the median of ``--repeat`` interleaved runs at that
-setting with the defaults a user gets (method "auto", not compiled). The ratio air / vacuum
-is the cost of the port (the target: at most 2).
+setting with the defaults a user gets (method "auto"), and with ``compile=True`` (C compiled
+from the model, cached on disk; the first, compiling call is not timed). The ratio
+air / vacuum in each column is the cost of the port (the target: at most 2).
 
     python benchmarks/air_speed.py [--repeat 5] [--out results/benchmarks/air_speed.json] [--quick]
 """
@@ -30,6 +33,7 @@ from phocp import aero  # noqa: E402
 TARGETS = (1e-6, 1e-9)
 LADDER = 10.0 ** -np.arange(5.0, 13.5, 0.5)
 STRIPS, WINDS = 8, (0.0, 5.0)
+COLUMNS = {"default": None, "compiled": True}   # simulate's own default, and compile=True
 
 
 def model(wind: float | None) -> ph.Model:
@@ -51,9 +55,10 @@ def error(res) -> float:
     return float(np.abs(res.energy_balance()).max() / scale)
 
 
-def run(system, rtol, t_final):
+def run(system, rtol, t_final, compile=None):
+    kw = {} if compile is None else {"compile": compile}
     t0 = time.perf_counter()
-    res = ph.simulate(system, t_final, dt=0.01, rtol=rtol, atol=rtol * 1e-4, progress=False)
+    res = ph.simulate(system, t_final, dt=0.01, rtol=rtol, atol=rtol * 1e-4, progress=False, **kw)
     return time.perf_counter() - t0, error(res)
 
 
@@ -79,21 +84,26 @@ def main(argv=None) -> dict:
                 if err < target:
                     setting[name, target] = (float(rtol), err)
                     break
-    times = {key: [] for key in setting}
+    for (name, _), (rtol, _) in setting.items():  # compile (and cache) before timing
+        run(systems[name], rtol, t_final, compile=True)
+    times = {key + (c,): [] for key in setting for c in COLUMNS}
     for _ in range(repeat):
-        for key, (rtol, _) in setting.items():
-            times[key].append(run(systems[key[0]], rtol, t_final)[0])
+        for (name, target), (rtol, _) in setting.items():
+            for c, flag in COLUMNS.items():
+                times[name, target, c].append(run(systems[name], rtol, t_final, flag)[0])
     rows = []
     for target in TARGETS:
         for name in names:
             if (name, target) not in setting:
                 continue
             rtol, err = setting[name, target]
-            row = {"target": target, "model": name, "rtol": rtol, "error": err,
-                   "wall_s_median": float(np.median(times[name, target])), "wall_s_all": times[name, target]}
-            if ("vacuum", target) in setting:
-                row["over_vacuum"] = row["wall_s_median"] / float(np.median(times["vacuum", target]))
-            rows.append(row)
+            for c in COLUMNS:
+                row = {"target": target, "model": name, "run": c, "rtol": rtol, "error": err,
+                       "wall_s_median": float(np.median(times[name, target, c])),
+                       "wall_s_all": times[name, target, c]}
+                if ("vacuum", target) in setting:
+                    row["over_vacuum"] = row["wall_s_median"] / float(np.median(times["vacuum", target, c]))
+                rows.append(row)
     out = {"model": "base_flapping, zero gravity, 20 s, outputs every 0.01 s", "strips_per_wing": STRIPS,
            "coefficients": "ThinAirfoil(aspect_ratio=5)", "t_final": t_final,
            "repeat": repeat, "assemble_s": assemble_s, "rows": rows,
@@ -101,7 +111,7 @@ def main(argv=None) -> dict:
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     for r in rows:
-        print(f"target {r['target']:.0e} {r['model']:>18}: {r['wall_s_median'] * 1e3:7.1f} ms "
+        print(f"target {r['target']:.0e} {r['model']:>18} {r['run']:>8}: {r['wall_s_median'] * 1e3:7.1f} ms "
               f"(rtol {r['rtol']:.1e}, error {r['error']:.0e})"
               + (f", x{r['over_vacuum']:.2f} of vacuum" if "over_vacuum" in r else ""))
     print(f"wrote {args.out}")

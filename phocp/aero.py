@@ -164,7 +164,11 @@ class Dickinson(_Set):
     h: tuple = _dickinson_fit()[1]
 
     def __call__(self, s2, c2):
-        poly = lambda coef: sum(k * c2 ** i for i, k in enumerate(coef))
+        def poly(coef):  # Horner's rule
+            out = coef[-1]
+            for k in coef[-2::-1]:
+                out = out * c2 + k
+            return out
         return s2 * poly(self.g), poly(self.h)
 
 
@@ -189,12 +193,14 @@ class ThinAirfoil(_Set):
         return 2 * np.pi if AR is None else 2 * np.pi * AR / (AR + 2)
 
     def __call__(self, s2, c2):
-        cl_att = 0.5 * self.slope * s2
-        cd_att = self.cd0 + (0 if self.aspect_ratio is None else
-                             cl_att ** 2 / (np.pi * self.efficiency * self.aspect_ratio))
-        sin2 = 0.5 * (1 - c2)
-        w = 0.5 * (1 + ca.tanh((sin2 / np.sin(np.radians(self.stall_deg)) ** 2 - 1) / self.width))
-        return (1 - w) * cl_att + w * 0.99 * s2, (1 - w) * cd_att + w * (self.cd0 + 0.99 * (1 - c2))
+        k = 0.5 * self.slope                                 # C_L attached = k s2
+        induced = 0 if self.aspect_ratio is None else k * k / (np.pi * self.efficiency * self.aspect_ratio)
+        # w in terms of c2 (sin^2 a = (1 - c2) / 2), as the logistic 1 / (1 + e^(-2x)) that
+        # (1 + tanh x) / 2 is, with the constants folded: exp is cheaper than tanh in C
+        b = 1 / (np.sin(np.radians(self.stall_deg)) ** 2 * self.width)
+        w = 1 / (1 + ca.exp(b * c2 - (b - 2 / self.width)))
+        di = induced * s2 * s2                               # induced drag, attached
+        return s2 * (k + w * (0.99 - k)), self.cd0 + di + w * (0.99 * (1 - c2) - di)
 
     def problems(self):
         AR, ok = self.aspect_ratio, True
@@ -359,46 +365,57 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     states of the unsteady option. Returns ``{"wrench", "circulation" (quasi-steady, per
     strip), "lag_rate" (or None)}``.
 
-    With ``a = R^T w_air - v`` the air's velocity relative to the body origin, strip k's is
-    ``a - omega x r_k``, whose chordwise and normal parts are ``e_c . a - omega . (r_k x e_c)``
-    and ``e_n . a - omega . (r_k x e_n)``; a force ``f_n e_n + f_c e_c`` at ``r_k`` is the
-    wrench ``f_n (r_k x e_n, e_n) + f_c (r_k x e_c, e_c)``. The constant vectors are numbers,
-    so a strip costs a few dozen operations."""
+    The quarter-chord points lie on a line, ``r_k = P_0 + s_k P_1`` (``s_k`` the strip's
+    distance from the root; a linear taper moves the quarter chord linearly too). With
+    ``a = R^T w_air - v`` the air's velocity relative to the body origin, strip k's is
+    ``a - omega x r_k``, so its chordwise and normal parts are affine in ``s_k``:
+    ``u_c = e_c . a - omega . (P_0 x e_c) - s_k omega . (P_1 x e_c)`` (likewise ``u_n``).
+    Forces ``f_n e_n + f_c e_c`` at ``r_k`` sum to the wrench ``(P_0 x F_0 + P_1 x F_1, F_0)``
+    with ``F_j = e_n sum s_k^j f_n + e_c sum s_k^j f_c``: a strip costs a few dozen
+    operations, and the geometry is numbers."""
     s = part.surface
     (e_s, e_c, e_n), _ = s.frame()
     rho, n = float(air.density), s.strips
-    P = s.points(0.25).T                                     # n x 3
-    arm_c, arm_n = np.cross(P, e_c), np.cross(P, e_n)        # n x 3: r_k x e_c, r_k x e_n
-    chord = ca.DM(s.chords())
-    ds = s.span / n
+    chord, ds = s.chords(), s.span / s.strips
+    sk = (np.arange(n) + 0.5) * ds
+    c0, c1 = (chord[0], 0.0) if n == 1 else np.polyfit(sk, chord, 1)[::-1]
+    P0 = np.asarray(s.root, float) + 0.25 * c0 * e_c       # r_k = P0 + s_k P1
+    P1 = e_s + 0.25 * c1 * e_c
     w, v = T_c[0:3], T_c[3:6]
     a = R_0_c.T @ air.velocity(t) - v
-    u_c = ca.dot(ca.DM(e_c), a) - ca.DM(arm_c) @ w           # n x 1
-    u_n = ca.dot(ca.DM(e_n), a) - ca.DM(arm_n) @ w
-    q2 = u_c * u_c + u_n * u_n + float(air.eps) ** 2
-    q = ca.sqrt(q2)
-    cl, cd = part.coefficients(2 * u_c * u_n / q2, (u_c * u_c - u_n * u_n) / q2)
-    circulation = 0.5 * cl * q * chord                       # Gamma_qs per strip (m^2/s)
+    S = ca.DM(sk)
+
+    def along_strips(e):          # the air's speed along e at every strip (n x 1)
+        return (ca.dot(ca.DM(e), a) - ca.dot(ca.DM(np.cross(P0, e)), w)
+                - S * ca.dot(ca.DM(np.cross(P1, e)), w))
+
+    u_c, u_n = along_strips(e_c), along_strips(e_n)
+    uc2, un2 = u_c * u_c, u_n * u_n
+    q2 = uc2 + un2 + float(air.eps) ** 2
+    q, inv = ca.sqrt(q2), 1 / q2
+    cl, cd = part.coefficients(2 * u_c * u_n * inv, (uc2 - un2) * inv)
+    circulation = 0.5 * cl * q * ca.DM(chord)                # Gamma_qs per strip (m^2/s)
     out = {"circulation": circulation, "lag_rate": None}
-    gamma = circulation
     if part.unsteady:
         y = ca.reshape(lag, n, 2)                            # column i: lag state i of every strip
         gamma = (1 - sum(A for A, _ in WAGNER)) * circulation
         rates = []
         for i, (A, b) in enumerate(WAGNER):
             gamma = gamma + A * y[:, i]
-            rates.append((2 * q / chord) * b * (circulation - y[:, i]))
+            rates.append((2 * q / ca.DM(chord)) * b * (circulation - y[:, i]))
         out["lag_rate"] = ca.vertcat(*rates)
-    lift = rho * ds * gamma                                  # times (u_c e_n - u_n e_c)
-    drag = 0.5 * rho * ds * cd * q * chord                   # times (u_c e_c + u_n e_n)
+        lift = rho * ds * gamma                              # times (u_c e_n - u_n e_c)
+    else:
+        lift = cl * q * ca.DM(0.5 * rho * ds * chord)
+    drag = cd * q * ca.DM(0.5 * rho * ds * chord)           # times (u_c e_c + u_n e_n)
     normal = lift * u_c + drag * u_n
     along = drag * u_c - lift * u_n
     if part.rotational:
         omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
-        normal = normal - np.pi * rho * ds * 0.5 * chord * chord * u_c * omega_s
-    N = np.vstack([arm_n.T, np.repeat(e_n[:, None], n, 1)])  # 6 x n: (r_k x e_n, e_n)
-    C = np.vstack([arm_c.T, np.repeat(e_c[:, None], n, 1)])
-    out["wrench"] = ca.DM(N) @ normal + ca.DM(C) @ along
+        normal = normal - ca.DM(0.5 * np.pi * rho * ds * chord ** 2) * u_c * omega_s
+    F0 = ca.DM(e_n) * ca.sum1(normal) + ca.DM(e_c) * ca.sum1(along)
+    F1 = ca.DM(e_n) * ca.dot(S, normal) + ca.DM(e_c) * ca.dot(S, along)
+    out["wrench"] = ca.vertcat(ca.cross(ca.DM(P0), F0) + ca.cross(ca.DM(P1), F1), F0)
     return out
 
 

@@ -20,7 +20,10 @@ about 0.1-0.15, where Wagner's lag would lower the lift by some 15-20 % (its
 
 Optimal control: one wingbeat, T = 0.25 s (4 Hz), direct collocation (Legendre, degree 3,
 N = 12, then 40, then 80, each from the one before); control: the motor's voltage
-(``controls=["motor"]``, unbounded: the summary gives its range); the flight an orbit
+(``controls=["motor"]``), held to 0-40 V at every collocation point (``VOLTAGE_RANGE``: a
+one-direction motor controller on a 10-cell battery; the summary gives the range used).
+Unbounded, the problem also has optima that drive the motor backwards at -50 V for
+three times the energy, into which the coarse first stage can fall on round-off; the flight an orbit
 (``problem.orbit("x", advance={"theta:motor": 2 pi gear})``: the rotor turns the crank once
 a beat, its start angle fixed, the body's lateral states zero by symmetry); objective: the
 electrical energy ``int V i dt`` plus a penalty on the voltage's rate of change
@@ -57,6 +60,7 @@ WING_AIRFOIL = aero.ThinAirfoil(aspect_ratio=10.0, cd0=0.02, efficiency=0.9)
 TAIL_AIRFOIL = aero.ThinAirfoil(aspect_ratio=1.2, cd0=0.02, efficiency=0.9, stall_deg=30.0)
 RUDDER_AIRFOIL = aero.ThinAirfoil(aspect_ratio=0.8, cd0=0.02, efficiency=0.9, stall_deg=30.0)
 START = {"speed_m_s": 8.0, "pitch_deg": -3.0, "voltage_V": 17.0}
+VOLTAGE_RANGE = (0.0, 40.0)   # V, what the motor controller can give
 BEATS = 10
 SMOOTH = 1e-5
 
@@ -107,7 +111,7 @@ def build(voltage=None, name: str = "robird_flight") -> ph.Model:
 def problem(model: ph.Model) -> ocp.Problem:
     p = ocp.Problem(model, controls=["motor"], horizon=PERIOD)
     p.orbit("x", advance={"theta:motor": 2 * np.pi * robird.MOTOR["gear"]})
-
+    p.path(lambda s: s["motor/motor/voltage"], *VOLTAGE_RANGE, "motor controller's range")
     p.minimize(ocp.Custom(lambda s: s["motor/motor/voltage"] * s["motor/motor/current"], "electrical power"),
                SMOOTH * ocp.Smoothness(order=3))
     return p
@@ -176,7 +180,8 @@ def main(argv=None) -> dict:
                          {"robird": "table 5.7 as in problems/robird.py", "frequency_hz": FREQUENCY,
                           "start": START, "air_density": RHO, "body_drag_area_m2": CD_BODY_AREA,
                           "wing_airfoil": repr(WING_AIRFOIL), "tail_airfoil": repr(TAIL_AIRFOIL),
-                          "rudder_airfoil": repr(RUDDER_AIRFOIL), "smoothness_weight": SMOOTH},
+                          "rudder_airfoil": repr(RUDDER_AIRFOIL), "smoothness_weight": SMOOTH,
+                          "voltage_range_allowed_V": list(VOLTAGE_RANGE)},
                          {"transcription": "direct collocation, legendre", "N": list(chain), "degree": DEGREE,
                           "control": "motor voltage", "orbit": "x free, theta advances 2 pi gear, symmetric",
                           "forward": f"phocp.simulate, rtol 1e-9, {beats} beats"})
