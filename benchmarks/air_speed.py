@@ -3,12 +3,13 @@ with 8 strips per wing, in still air and in a 5 m/s head wind, at the same error
 The body is free, so the wind blows it downstream (4.8 m/s after 20 s): the head-wind run
 starts in attached flow and ends close to still air.
 
-For each model and target (1e-6, 1e-9) the loosest rtol (a half-decade ladder, atol =
-rtol * 1e-4) whose error, the energy balance over the largest energy in it (the peak
-kinetic energy, or the work done, the air's included), is under the target; then the median of ``--repeat`` interleaved runs at that
-setting with the defaults a user gets (method "auto"), and with ``compile=True`` (C compiled
-from the model, cached on disk; the first, compiling call is not timed). The ratio
-air / vacuum in each column is the cost of the port (the target: at most 2).
+For each model and target (1e-6, 1e-9) and each ratio atol / rtol in ``ATOL_RATIOS``, the
+loosest rtol (a half-decade ladder) whose error, the energy balance over the largest energy
+in it (the peak kinetic energy, or the work done, the air's included), is under the target;
+each of these settings is then timed (the median of ``--repeat`` interleaved runs) with the
+defaults a user gets (method "auto") and with ``compile=True`` (C compiled from the model,
+cached on disk; the first, compiling call is not timed), and a row gives the fastest. The
+ratio air / vacuum in each column is the cost of the port (the target: at most 2).
 
     python benchmarks/air_speed.py [--repeat 5] [--out results/benchmarks/air_speed.json] [--quick]
 """
@@ -34,6 +35,7 @@ TARGETS = (1e-6, 1e-9)
 LADDER = 10.0 ** -np.arange(5.0, 13.5, 0.5)
 STRIPS, WINDS = 8, (0.0, 5.0)
 COLUMNS = {"default": None, "compiled": True}   # simulate's own default, and compile=True
+ATOL_RATIOS = (1e-2, 1e-4, 1e-6)                # atol = rtol * ratio: the states' scales differ
 
 
 def model(wind: float | None) -> ph.Model:
@@ -55,10 +57,10 @@ def error(res) -> float:
     return float(np.abs(res.energy_balance()).max() / scale)
 
 
-def run(system, rtol, t_final, compile=None):
+def run(system, tol, t_final, compile=None):
     kw = {} if compile is None else {"compile": compile}
     t0 = time.perf_counter()
-    res = ph.simulate(system, t_final, dt=0.01, rtol=rtol, atol=rtol * 1e-4, progress=False, **kw)
+    res = ph.simulate(system, t_final, dt=0.01, rtol=tol[0], atol=tol[1], progress=False, **kw)
     return time.perf_counter() - t0, error(res)
 
 
@@ -78,41 +80,49 @@ def main(argv=None) -> dict:
         t0 = time.perf_counter()
         systems[name] = ph.assemble(model(wind))
         assemble_s[name] = time.perf_counter() - t0
-        for target in TARGETS:   # the loosest rtol that reaches the target
-            for rtol in LADDER:
-                _, err = run(systems[name], rtol, t_final)
-                if err < target:
-                    setting[name, target] = (float(rtol), err)
-                    break
-    for (name, _), (rtol, _) in setting.items():  # compile (and cache) before timing
-        run(systems[name], rtol, t_final, compile=True)
-    times = {key + (c,): [] for key in setting for c in COLUMNS}
+        for target in TARGETS:   # per atol ratio, the loosest rtol that reaches the target
+            for ratio in ATOL_RATIOS:
+                for rtol in LADDER:
+                    tol = (float(rtol), float(rtol * ratio))
+                    _, err = run(systems[name], tol, t_final)
+                    if err < target:
+                        setting.setdefault((name, target), []).append((tol, err))
+                        break
+    for (name, _), tols in setting.items():  # compile (and cache) before timing
+        for tol, _ in tols:
+            run(systems[name], tol, t_final, compile=True)
+    times = {}
     for _ in range(repeat):
-        for (name, target), (rtol, _) in setting.items():
-            for c, flag in COLUMNS.items():
-                times[name, target, c].append(run(systems[name], rtol, t_final, flag)[0])
+        for (name, target), tols in setting.items():
+            for tol, _ in tols:
+                for c, flag in COLUMNS.items():
+                    times.setdefault((name, target, c, tol), []).append(run(systems[name], tol, t_final, flag)[0])
+    best = {}   # (name, target, column): the fastest setting's (median, tol, error, times)
+    for (name, target), tols in setting.items():
+        for c in COLUMNS:
+            best[name, target, c] = min((float(np.median(times[name, target, c, tol])), tol, err,
+                                         times[name, target, c, tol]) for tol, err in tols)
     rows = []
     for target in TARGETS:
         for name in names:
-            if (name, target) not in setting:
-                continue
-            rtol, err = setting[name, target]
             for c in COLUMNS:
-                row = {"target": target, "model": name, "run": c, "rtol": rtol, "error": err,
-                       "wall_s_median": float(np.median(times[name, target, c])),
-                       "wall_s_all": times[name, target, c]}
-                if ("vacuum", target) in setting:
-                    row["over_vacuum"] = row["wall_s_median"] / float(np.median(times["vacuum", target, c]))
+                if (name, target, c) not in best:
+                    continue
+                wall, tol, err, all_s = best[name, target, c]
+                row = {"target": target, "model": name, "run": c, "rtol": tol[0], "atol": tol[1],
+                       "error": err, "wall_s_median": wall, "wall_s_all": all_s}
+                if ("vacuum", target, c) in best:
+                    row["over_vacuum"] = wall / best["vacuum", target, c][0]
                 rows.append(row)
     out = {"model": "base_flapping, zero gravity, 20 s, outputs every 0.01 s", "strips_per_wing": STRIPS,
            "coefficients": "ThinAirfoil(aspect_ratio=5)", "t_final": t_final,
-           "repeat": repeat, "assemble_s": assemble_s, "rows": rows,
+           "repeat": repeat, "atol_ratios": ATOL_RATIOS, "assemble_s": assemble_s, "rows": rows,
            "states": {k: len(s.x_names) for k, s in systems.items()}}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     for r in rows:
         print(f"target {r['target']:.0e} {r['model']:>18} {r['run']:>8}: {r['wall_s_median'] * 1e3:7.1f} ms "
-              f"(rtol {r['rtol']:.1e}, error {r['error']:.0e})"
+              f"(rtol {r['rtol']:.1e}, atol {r['atol']:.0e}, error {r['error']:.0e})"
               + (f", x{r['over_vacuum']:.2f} of vacuum" if "over_vacuum" in r else ""))
     print(f"wrote {args.out}")
     return out
