@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import phocp as ph
+from momentum_balance import assert_momentum_balance
 from phocp import aero, inertia, lie, profiles
 
 SETS = {"Wang": aero.Wang(), "Dickinson": aero.Dickinson(), "ThinAirfoil": aero.ThinAirfoil(6.0),
@@ -193,16 +194,18 @@ def test_a_plate_falling_flat_reaches_its_terminal_speed():
     assert res.aero_power("p").max() <= 0
     E = np.abs(res.energy()["total"]).max()
     assert np.abs(res.energy_balance()).max() < 1e-9 * E     # 10 rtol, as below; measured 2e-12
+    assert_momentum_balance(res, m, 1e-9)  # the stand, gravity and the air's wrench
 
 
 @pytest.mark.parametrize("options", [{}, {"added_mass": True}, {"unsteady": True}, {"rotational": True}])
 def test_a_free_falling_plate_closes_its_energy_balance_with_the_airs_work(options):
-    res = ph.simulate(_falling_plate(ph.TESTBED_DOFS, aero.Dickinson(), **options), 1.5, dt=0.01,
-                      rtol=1e-10, atol=1e-12)
+    m = _falling_plate(ph.TESTBED_DOFS, aero.Dickinson(), **options)
+    res = ph.simulate(m, 1.5, dt=0.01, rtol=1e-10, atol=1e-12)
     E = max(np.abs(res.kinetic()).max(), np.abs(res.potential()).max())
     # 10 rtol: energy quadratic in the twists (2 rtol), the work a state of its own (rtol),
     # accumulated over the steps; measured 1.5e-11 to 7.6e-11 at rtol 1e-10
     assert np.abs(res.energy_balance()).max() < 1e-9 * E
+    assert_momentum_balance(res, m, 1e-9)  # tumbling: the air's moment about the centre of mass
     if "rotational" not in options:   # lift and lagged lift do no work, drag takes energy out
         booked = res["power_air/p"]
         assert booked.max() <= 1e-12 * np.abs(booked).max()
@@ -213,10 +216,12 @@ def test_added_mass_is_the_plates_fluid_inertia():
     """With no strip forces, a plate on a vertical slide falls at g m / (m + pi/4 rho c^2 b)
     (the fluid it carries, no buoyancy), and its added mass leaves the energy balance closed."""
     none = aero.Coefficients(cl=lambda a: 0 * a, cd=lambda a: 0 * a)
-    res = ph.simulate(_falling_plate(("z",), none, added_mass=True), 1.0, dt=0.01, rtol=1e-10, atol=1e-12)
+    m = _falling_plate(("z",), none, added_mass=True)
+    res = ph.simulate(m, 1.0, dt=0.01, rtol=1e-10, atol=1e-12)
     m_a = np.pi / 4 * RHO * 0.2 ** 2 * 0.3
     assert abs(res.qddot("testbed.z")[-1] / (-9.81 * 0.02 / (0.02 + m_a)) - 1) < 1e-12
     assert np.abs(res.energy_balance()).max() < 1e-9 * np.abs(res.potential()).max()
+    assert_momentum_balance(res, m, 1e-9)
 
 
 def test_a_body_drifting_with_a_steady_wind_feels_no_air():

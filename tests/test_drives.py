@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import phocp as ph
+from momentum_balance import assert_momentum_balance
 from phocp import inertia, lie, profiles
 
 
@@ -30,6 +31,7 @@ def test_spring_damper_oscillates_at_its_natural_frequency():
     res = ph.simulate(m, 2.0, 0.01, rtol=1e-12, atol=1e-14)
     assert np.allclose(res.q("arm"), 0.1 * (1 - np.cos(np.sqrt(k / I) * res.t)), atol=1e-9)
     assert np.max(np.abs(res.energy_balance())) < 1e-11  # the spring's energy is in E
+    assert_momentum_balance(res, m, 1e-9)  # the held base's reaction turns the rod
 
 
 def test_world_and_body_wrenches_agree():
@@ -49,6 +51,8 @@ def test_world_and_body_wrenches_agree():
     assert np.allclose(a.pose("body"), b.pose("body"), atol=1e-10)
     assert np.allclose(a.momentum("body", "world")[:, 3:], np.outer(a.t, F[3:]), atol=1e-10)
     assert np.max(np.abs(a.energy_balance())) < 1e-10
+    for res, frame in ((a, "world"), (b, "body")):  # the force's moment about the centre of mass too
+        assert_momentum_balance(res, build(frame), 1e-10)
 
 
 def test_initial_twist_on_a_stand():
@@ -113,6 +117,7 @@ def test_crank_rod_power_continuity():
     E_in = res["motor/wing_L/electrical_work"]
     assert np.max(np.abs(res["motor/wing_L/continuity"])) < 1e-8 * E_in[-1]
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * np.max(res.energy()["total"])
+    assert_momentum_balance(res, m, 1e-8)  # free, no gravity: conserved, the rotor's included
     assert np.ptp(res.q("wing_L")) > 0.5 and np.array_equal(res.q("wing_L"), res.q("wing_R"))
     assert res["motor/wing_L/losses"][-1] > 0
     assert res.names("motor") == [k for k in res.names("motor") if k.startswith("wing_L/")]  # one rotor
@@ -141,6 +146,7 @@ def test_two_unnamed_motors_are_named_after_their_joints_and_the_energy_closes()
         assert res[f"motor/{wheel}/speed"][-1] == pytest.approx(V * 0.05 / (0.05 ** 2 + 2.0 * 1e-4), rel=1e-4)
         assert np.max(np.abs(res[f"motor/{wheel}/continuity"])) < 1e-8 * res[f"motor/{wheel}/electrical_work"][-1]
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * np.max(res.energy()["total"])
+    assert_momentum_balance(res, _two_motors(), 1e-8)
 
 
 def test_two_motors_under_one_name_are_refused():

@@ -6,6 +6,7 @@ import pytest
 
 import phocp as ph
 import test_pinocchio as tp
+from momentum_balance import assert_momentum_balance
 from phocp import inertia, profiles
 from test_multidof import universal
 from test_physics import lopsided
@@ -61,3 +62,4 @@ def test_flexible_wing_runs_with_cvodes_and_agrees_with_idas():
     assert a.meta["method"] == "cvodes"
     assert np.allclose(a.pose("wL3"), b.pose("wL3"), atol=1e-6)
     assert np.max(np.abs(a.energy_balance())) < 1e-8 * np.max(a.kinetic())
+    assert_momentum_balance(a, m, 1e-8)

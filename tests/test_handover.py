@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import phocp as ph
+from momentum_balance import assert_momentum_balance
 from phocp import inertia, ocp, profiles
 from phocp.ocp.handover import hand_over
 
@@ -42,6 +43,7 @@ def test_handed_over_spring_keeps_its_spring_beside_the_actuator():
                        rtol=1e-8, atol=1e-13)
     scale = res.kinetic().max() + res.potential().max()
     assert np.abs(res.energy_balance()).max() < 1e-9 * scale
+    assert_momentum_balance(res, h.system.model, 1e-9)  # the held base's reaction turns the rod
 
 
 def test_effortless_swing_on_the_spring_is_the_optimum():

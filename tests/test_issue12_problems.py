@@ -20,6 +20,7 @@ import pytest
 
 import phocp as ph
 from phocp import split
+from momentum_balance import assert_momentum_balance
 from phocp import ocp
 from phocp.problems import bat_turn_air as bta
 from phocp.problems import bat_up_forward_air as bufa
@@ -40,6 +41,7 @@ def test_gull_in_air_its_inertial_roll_is_the_vacuum_morphs_roll():
     # the air's part is no small correction: at the switch it is as large as the inertia's
     assert out["roll_aero_at_switch_deg"] > 0.5 * out["roll_inertial_at_switch_deg"] > 0.5
     assert out["energy_balance_max_rel"] < 1e-7
+    assert_momentum_balance(res, gull_wing_air.build(True), 1e-7)
 
 
 def test_sweep_in_air_inertia_is_the_vacuum_yaw_and_air_the_rest():
@@ -51,6 +53,7 @@ def test_sweep_in_air_inertia_is_the_vacuum_yaw_and_air_the_rest():
     # the observation: in still air the air turns the body the same way as the inertia does
     assert air["yaw_aero_deg"] * air["yaw_inertial_deg"] > 0 and abs(air["yaw_aero_deg"]) > 1.0
     assert air["energy_balance_max_rel"] < 1e-7
+    assert_momentum_balance(res, swa.build("asymmetric", True), 1e-7)
     mirror, _, _, _ = swa.run("symmetric", True, 1.0)
     assert abs(mirror["yaw_final_deg"]) < 1e-9                # the mirror-symmetric sweep cannot yaw
 
@@ -68,6 +71,7 @@ def test_bat_in_air_climbs_by_the_airs_vertical_impulse(pitch_deg, climbs):
     assert (out["climb_per_beat_m"] > 0) == climbs
     assert (out["mean_vertical_air_force_N"] > 0) == climbs
     assert out["energy_balance_max_rel"] < 1e-7
+    assert_momentum_balance(res, model, 1e-7)
 
 
 def test_bat_turn_in_air_at_3_m_s_is_mostly_inertia():

@@ -17,6 +17,7 @@ import phocp as ph
 import robird
 import robird_flexible
 import sweep_infinite
+from momentum_balance import assert_momentum_balance
 from phocp import lie, profiles
 
 
@@ -80,6 +81,7 @@ def test_sweep_body_response(sweep_runs):
         r = sweep_infinite.body_response(res, model)
         assert r["body_out_of_plane_max"] < 1e-9 and r["com_drift_max_m"] < 1e-7
         assert np.max(np.abs(res.energy_balance())) < 1e-7 * np.max(res.kinetic())
+        assert_momentum_balance(res, model, 1e-7)  # free, compensated: momentum is conserved
         per[path] = r
     assert abs(per["eight"]["body_pitch_per_flap_period_rad"]) < 1e-7
     assert per["eight"]["body_pitch_range_rad"] > 0.5
@@ -183,6 +185,7 @@ def test_robird_motor_power_continuity(robird_flapping):
     m = robird.flapping_metrics(res, model)
     assert m["power_continuity_max_rel"] < 1e-8
     assert m["energy_balance_max_rel"] < 1e-7
+    assert_momentum_balance(res, model, 1e-7)  # the stand holds pitch: its moment closes it
     assert res["motor/motor/losses"][-1] > 0 and res["motor/motor/mechanical_work"][-1] != 0
 
 
@@ -251,6 +254,7 @@ def test_robird_alternating_rudders():
     # the peak kinetic energy (rtol's share, 2e-12, is far below): asserted 1e-6
     # (measured 5.9e-9)
     assert r["energy_balance_max_rel"] < 1e-6
+    assert_momentum_balance(res, model, 1e-6)
 
 
 def _rudder_connection(model):
@@ -299,6 +303,7 @@ def test_flexible_sides_agree(flexible):
     assert np.max(np.abs(flexible.q("testbed.rx"))) < 1e-9
     m = robird_flexible.measure(flexible, "four")
     assert m["power_continuity_max_rel"] < 1e-8 and m["energy_balance_max_rel"] < 1e-8
+    assert_momentum_balance(flexible, robird_flexible.build("four"), 1e-8)
 
 
 def test_flexible_sections_lag_and_momentum_grows(flexible):

@@ -14,6 +14,7 @@ import gull_wing
 import multichild_flaps
 import phocp as ph
 import transformer
+from momentum_balance import assert_momentum_balance
 
 MIRROR = np.diag([1.0, -1.0, 1.0, 1.0])
 
@@ -32,8 +33,9 @@ def test_a_child_that_is_also_a_parent(flaps):
     assert m["tree_identity_max_rel"] < 1e-12
     assert m["power_balance_max_abs"] < 1e-14
     assert m["energy_balance_max_rel"] < 1e-8
-    assert m["sides_max_diff"] < 1e-12
     model = multichild_flaps.build()
+    assert_momentum_balance(res, model, 1e-8)  # free, compensated: momentum is conserved
+    assert m["sides_max_diff"] < 1e-12
     assert [b.name for b in model.bodies if b.parent == "wing_L"] == ["flap1_L", "flap2_L"]
 
 
@@ -74,6 +76,8 @@ def test_the_roll_rate_changes_sign_during_the_asymmetric_morph(gull):
     late = res.t > r["roll_rate_sign_change_t_s"]
     assert np.all(p[late] < 0)
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * np.max(res.kinetic())
+    # the stand's moment, gravity's and the thrust's against the angular momentum's change
+    assert_momentum_balance(res, gull_wing.build(), 1e-8)
 
 
 def test_without_thrust_the_morph_only_kicks_the_roll(gull):
@@ -116,6 +120,7 @@ def test_no_height_drift(variant):
     assert d["z_amplitude_m"] > 5e-3
     assert d["z_drift_rel"] < 1e-7
     assert d["energy_balance_max_rel"] < 1e-8
+    assert_momentum_balance(res, model, 1e-8)
     z = res.q("subwing_L")
     assert np.ptp(z) == pytest.approx(transformer.EXT, rel=1e-9)
     if variant == "B.2":
@@ -180,3 +185,4 @@ def test_the_tree_handles_the_cg_shift(adaptive):
     assert np.ptp(com_b[:, 0]) > 0.01
     assert np.max(np.abs(res.reaction()[:, 3:])) < 1e-12  # the test bed pushes on no translation
     assert np.max(np.abs(res.energy_balance())) < 1e-7 * np.max(res.kinetic())
+    assert_momentum_balance(res, model, 1e-7)  # the stand's moment against the angular momentum's change

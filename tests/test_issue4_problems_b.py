@@ -15,6 +15,7 @@ import lishawk
 import perching
 import phocp as ph
 import sweeping_wing
+from momentum_balance import assert_momentum_balance
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ("sweeping_wing", "perching", "lishawk", "bat_up_forward")
@@ -40,6 +41,7 @@ def test_sweeping_wing_yaws_monotonically():
     assert abs(asym["yaw_per_wingbeat_deg"]) > 1.0
     assert asym["yaw_increment_max_deg"] - asym["yaw_increment_min_deg"] < 1e-3 * abs(asym["yaw_per_wingbeat_deg"])
     assert asym["com_drift_max_m"] < 1e-8 and asym["energy_balance_max_rel"] < 1e-7
+    assert_momentum_balance(res, sweeping_wing.build("asymmetric"), 1e-7)
     sym, _ = sweeping_wing.run("symmetric", 2.0)
     assert abs(sym["yaw_per_wingbeat_deg"]) < 1e-9
     # roll and pitch are held by the test bed, which therefore takes the couple the wings'
@@ -79,6 +81,7 @@ def test_perching_moves_in_x_and_z_without_drift():
     com = sweeping_wing.centre_of_mass(res, model)
     assert np.abs(com - com[0]).max() < 1e-8
     assert sweeping_wing.energy_balance_rel(res) < 1e-7
+    assert_momentum_balance(res, model, 1e-7)
 
 
 def test_perching_committed():
@@ -109,6 +112,7 @@ def test_lishawk_subwing_momentum_grows_with_cg_distance():
     assert amp.max() / amp.min() > 1.3
     assert np.ptp(wing) / wing.mean() < 1e-3
     assert np.max(np.abs(res.energy_balance())) / np.max(res.kinetic()) < 1e-7
+    assert_momentum_balance(res, lishawk.build(), 1e-7)  # all held: the reaction is the rate
 
 
 def test_lishawk_committed():
@@ -128,7 +132,7 @@ def test_lishawk_committed():
 def test_bat_climb_independent_of_inertia():
     """The climb per wingbeat is the centre of mass's start velocity times the period: the
     thesis's spherical inertias and correct ones give the same climb to round-off."""
-    a, _ = bat_up_forward.run(8.35, "correct", 2)
+    a, res = bat_up_forward.run(8.35, "correct", 2)
     b, _ = bat_up_forward.run(8.35, "thesis", 2)
     assert a["climb_per_beat_m"] > 0.05
     assert abs(a["climb_per_beat_m"] - b["climb_per_beat_m"]) < 1e-9
@@ -136,6 +140,7 @@ def test_bat_climb_independent_of_inertia():
     expected = v[2] * np.cos(np.radians(8.35)) * bat_up_forward.PERIOD
     assert abs(a["climb_per_beat_m"] - expected) < 1e-8
     assert a["roll_yaw_max_rad"] < 1e-10 and a["energy_balance_max_rel"] < 1e-7
+    assert_momentum_balance(res, bat_up_forward.build(8.35, "correct"), 1e-7)
 
 
 def test_bat_smooth_start_does_not_climb():

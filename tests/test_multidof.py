@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 import phocp as ph
+from momentum_balance import assert_momentum_balance
 from phocp import inertia, lie, profiles
 
 POINT = (0.05, 0.12, -0.02)
@@ -83,6 +84,7 @@ def test_twist_is_the_derivative_of_the_pose(joint, drive):
         est = np.concatenate([lie.unskew(Tfd[:3, :3]), Tfd[:3, 3]])
         assert np.allclose(est, T[k], atol=1e-7 * max(1, np.abs(T).max()))
     assert np.max(np.abs(res.energy_balance())) < 1e-9 * np.max(res.kinetic())
+    assert_momentum_balance(res, m, 1e-9)
 
 
 def test_input_acceleration_reproduces_the_prescribed_motion():

@@ -5,6 +5,7 @@ import pytest
 
 import glider
 import phocp as ph
+from momentum_balance import assert_momentum_balance
 from phocp import ocp
 from test_ocp import GUESS, turn_problem
 
@@ -132,4 +133,5 @@ def test_a_passive_glider_only_loses_energy_to_the_air():
         assert P.max() <= 1e-12 * np.abs(P).max(), body
     E = res.energy()["total"]
     assert np.abs(res.energy_balance()).max() < 1e-8 * np.abs(E - E[0]).max()
+    assert_momentum_balance(res, sys.model, 1e-8)  # gravity's and the air's wrenches
     assert np.ptp(np.linalg.norm(res.twist("body")[:, 3:], axis=1)) > 0.5   # it did not stay trimmed

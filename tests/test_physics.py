@@ -5,6 +5,7 @@ import pytest
 import base_flapping
 import pendulum
 import phocp as ph
+from momentum_balance import assert_momentum_balance
 from phocp import inertia, lie, profiles
 
 RTOL, ATOL = 1e-10, 1e-14
@@ -43,8 +44,10 @@ def test_pendulum_period_is_the_elliptic_integral(body, theta0):
 
 def test_energy_balance_closes_at_integrator_tolerance():
     """20 s of base flapping at rtol 1e-10: E - E0 - work stays below 1e-8 of peak kinetic energy."""
-    res = ph.simulate(base_flapping.build(), 20.0, 0.01, rtol=RTOL, atol=ATOL)
+    model = base_flapping.build()
+    res = ph.simulate(model, 20.0, 0.01, rtol=RTOL, atol=ATOL)
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * np.max(res.kinetic())
+    assert_momentum_balance(res, model, 1e-8)
     assert np.max(res.power_balance()) < 1e-15
 
 
@@ -111,15 +114,18 @@ def test_idas_and_cvodes_agree():
     for body in a.bodies:
         assert np.allclose(a.pose(body), b.pose(body), atol=1e-7)
     assert np.max(np.abs(a.energy_balance())) < 1e-8 * np.max(a.kinetic() + np.ptp(a.potential()))
+    assert_momentum_balance(a, m, 1e-8)  # the stand's and gravity's moments
 
 
 @pytest.mark.parametrize("free", [(), ("z",), ("rx",), ("rx", "rz"), ("rx", "ry", "rz"), ("rz", "x", "y", "z")])
 def test_stand_does_no_work_and_reacts_only_where_it_holds(free):
     """On any stand, with gravity, the energy balance closes (the stand does no work) and the
     stand's reaction has no component along a free DOF."""
-    res = ph.simulate(lopsided(gravity=9.81, free=free), 2.0, 0.01, rtol=RTOL, atol=ATOL)
+    model = lopsided(gravity=9.81, free=free)
+    res = ph.simulate(model, 2.0, 0.01, rtol=RTOL, atol=ATOL)
     scale = np.max(res.kinetic()) + np.ptp(res.potential())
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * scale
+    assert_momentum_balance(res, model, 1e-8)  # the reaction and gravity: the momentum's rate
     W = res.reaction()
     H = res.pose("body")
     R, o = H[:, :3, :3], H[:, :3, 3]
@@ -165,6 +171,7 @@ def test_compliant_stand_is_a_spring():
     res = ph.simulate(m, 2.0, 0.01, rtol=1e-11, atol=1e-14)
     scale = np.max(res.kinetic()) + np.ptp(res.potential())
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * scale and res.work()[-1] < 0
+    assert_momentum_balance(res, m, 1e-8)  # the spring's and damper's wrench is the stand's
 
 
 def test_lumped_gravity_compensation_holds_the_weight_not_the_torque():
@@ -177,6 +184,7 @@ def test_lumped_gravity_compensation_holds_the_weight_not_the_torque():
     assert np.max(np.abs(P[:, 5] - P[0, 5])) < 1e-9 * np.max(np.abs(res.momentum("body", "world")))
     scale = np.max(res.kinetic()) + np.ptp(res.potential())
     assert np.max(np.abs(res.energy_balance())) < 1e-8 * scale
+    assert_momentum_balance(res, m, 1e-8)  # the lift's moment about the centre of mass included
     held = lopsided(gravity=0.0)
     free = ph.simulate(held, 1.0, 0.01, rtol=RTOL, atol=ATOL)
     assert np.max(np.abs(res.rpy("body") - free.rpy("body"))) > 1e-3  # the weight's torque acts
