@@ -23,7 +23,7 @@ The bound has three parts:
   itself be small (1 % of the scale): a model whose wrenches the samples do not resolve
   (a wrong one that flails, say) cannot pass by the size of its own quadrature error;
 - round-off: 1e-12 of the size of the terms (``|L_b| + |c| |p_b|`` for the angular part
-  about the centre of mass c), which is all a robot whose angular momentum about its centre
+  about the centre of mass c, and the parts' alike), which is all a robot whose angular momentum about its centre
   is nil (by symmetry, or translating without turning) can be held to.
 """
 import numpy as np
@@ -41,12 +41,17 @@ def momentum_balance(res, model=None) -> dict:
     momentum's scale and the two error bounds (module docstring)."""
     s = split.momentum_split(res, model, about="com")
     c = res.centre_of_mass(model)
-    # each body's momentum about the centre of mass, L_b - c x p_b, and the size of its terms
+    r_c = np.linalg.norm(c, axis=1)
+    # each body's momentum about the centre of mass, L_b - c x p_b, and the size of the terms
+    # of that difference (and of the parts', moved from the world origin to c alike)
     bodies, terms = [], 0.0
     for b in res.bodies:
         P = res.momentum(b, "world")
         bodies.append(np.concatenate([P[:, :3] - np.cross(c, P[:, 3:]), P[:, 3:]], axis=1))
-        terms = max(terms, np.abs(P[:, :3]).max() + (np.linalg.norm(c, axis=1) * np.linalg.norm(P[:, 3:], axis=1)).max())
+        terms = max(terms, (np.linalg.norm(P[:, :3], axis=1) + r_c * np.linalg.norm(P[:, 3:], axis=1)).max())
+    for k in split.PARTS:
+        W = getattr(s, k)
+        terms = max(terms, (np.linalg.norm(W[:, :3], axis=1) + 2 * r_c * np.linalg.norm(W[:, 3:], axis=1)).max())
     parts = sum(getattr(s, k) for k in split.PARTS)
     rate = sum(s.rate[k] for k in split.PARTS)
     if len(res.t) >= 5:
