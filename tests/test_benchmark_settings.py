@@ -1,6 +1,6 @@
 """The README's speed table is only worth its errors: each phocp setting committed in
-results/benchmarks/summary.json for the base_flapping models, re-run with today's code,
-still reaches the error target it was chosen for.
+results/benchmarks/summary.json, re-run with today's code, still reaches the error target it
+was chosen for.
 
 The benchmark's error is the worse of the energy balance over the peak kinetic energy and
 the momentum drift over the exchanged momentum (benchmarks/runners.py, ``Run.errors``),
@@ -8,6 +8,15 @@ with the committed scales. The re-run is uncompiled (the same CasADi functions e
 its virtual machine rather than as generated C, so no compiler is needed): the same
 integrator on the same equations, whose round-off differs from the C's by ulps, and whose
 error therefore agrees with the committed one to far better than the factor of 2 allowed.
+
+The base_flapping rows are re-run over the table's whole 20 s. The flexible-wing rows,
+whose chains of N links are slower to evaluate uncompiled, over 16/N s (16 s for one link,
+0.5 s for 32: about the same work for each, 1 to 3 s): the error is a running maximum, so
+over a shorter horizon it can only be smaller than the committed one; the check is that it
+is not larger (by the factor of 2 for round-off) and within the target, which a setting
+whose error grew with a change of the code would break early on. The two largest chains
+(32 and 64 links: minutes uncompiled) are re-run over the whole 20 s under the ``slow``
+marker (``pytest -m slow``), where the error must also be no less than half the committed.
 """
 import json
 import sys
@@ -21,25 +30,53 @@ import models  # noqa: E402  (benchmarks/, not a package)
 import runners  # noqa: E402
 
 SUMMARY = json.loads((ROOT / "results" / "benchmarks" / "summary.json").read_text())
-CASES = [(r["model"], r["error_target"]) for r in SUMMARY["rows"]
-         if r["tool"] == "phocp" and r["model"].startswith("base_flapping") and r["reached"]]
+CASES = [(r["model"], r["error_target"]) for r in SUMMARY["rows"] if r["tool"] == "phocp" and r["reached"]]
+FLEX = [m for m in SUMMARY["models"] if m.startswith("flex_")]
+SLOW_LINKS = 32   # chains of this many links or more: the whole horizon, under the slow marker
 
 
-def test_every_base_flapping_row_is_checked():
-    assert sorted(CASES) == sorted((m, t) for m in ("base_flapping", "base_flapping_roll")
-                                   for t in SUMMARY["targets"])
+def _links(model):
+    return int(model.split("_")[1]) if model.startswith("flex_") else 0
 
 
-@pytest.mark.parametrize("model, target", CASES)
-def test_committed_setting_still_reaches_its_error(model, target):
+def test_every_phocp_row_is_checked():
+    """Every model of the table, each at every target, and phocp reached each target."""
+    assert {"base_flapping", "base_flapping_roll"} <= set(SUMMARY["models"]) and len(FLEX) >= 6
+    assert sorted(CASES) == sorted((m, t) for m in SUMMARY["models"] for t in SUMMARY["targets"])
+
+
+def _spec(model):
+    if model.startswith("flex_"):
+        return models.flexible(_links(model))
+    return next(s for s in models.catalogue(ns=()) if s.name == model)
+
+
+@pytest.fixture(scope="module")
+def sims():
+    """One assembled (uncompiled) model per name, shared by its targets."""
+    cache = {}
+
+    def get(model):
+        if model not in cache:
+            cache[model] = runners.PhocpSim(_spec(model))
+            cache[model].compiles = lambda method: False
+        return cache[model]
+    return get
+
+
+@pytest.mark.parametrize("model, target", [pytest.param(*c, marks=pytest.mark.slow) if _links(c[0]) >= SLOW_LINKS
+                                            else c for c in CASES])
+def test_committed_setting_still_reaches_its_error(model, target, sims):
     row = next(r for r in SUMMARY["rows"] if (r["tool"], r["model"], r["error_target"]) == ("phocp", model, target))
-    spec = next(s for s in models.catalogue(ns=()) if s.name == model)
-    sim = runners.PhocpSim(spec)
-    sim.compiles = lambda method: False
+    sim = sims(model)
     setting = row["setting"]
     assert setting["atol"] == pytest.approx(setting["rtol"] * 1e-4, rel=1e-12)  # what PhocpSim.run uses
-    r = sim.finish(sim.run(setting["rtol"], setting["method"], SUMMARY["t_final"], SUMMARY["dt"]))
+    short = 0 < _links(model) < SLOW_LINKS
+    t_final = 16.0 / _links(model) if short else SUMMARY["t_final"]
+    r = sim.finish(sim.run(setting["rtol"], setting["method"], t_final, SUMMARY["dt"]))
+    assert r.ok, r.message
     scales = SUMMARY["models"][model]["scales"]
     err = r.errors(scales["peak_kinetic_J"], scales["exchanged_momentum"])["error"]
     assert err <= target, f"{model} at {setting}: error {err:.3g} over the target {target:g}"
-    assert row["error_reached"] / 2 <= err <= 2 * row["error_reached"], (err, row["error_reached"])
+    low = 0.0 if short else row["error_reached"] / 2  # over a shorter horizon: not more
+    assert low <= err <= 2 * row["error_reached"], (err, row["error_reached"])
