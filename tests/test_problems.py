@@ -44,7 +44,14 @@ WALL_TIME = re.compile(r"(sim_)?wall_time(_\w+)?_s|solve_times?_s|build_time_s|a
 DEFECT = re.compile(r"diff|drift|balance|residual|continuity|mismatch|verify|error|out_of_plane|max_abs")
 NOT_DEFECT = {"achieved_verified_deg", "constant_S_twist_error_max", "constant_S_angular_error_max",
               "constant_S_pose_drift_m", "mixed_effort_max_abs", "roll_angle_max_abs_rad",
-              "thesis_drift_rel_at_157_s"}
+              "thesis_drift_rel_at_157_s",
+              "verify_worst",               # (state, time) of the worst re-simulation error
+              "pitch_drift_deg_per_beat",   # robird_flight's pitch drift in flight
+              "com_drift_per_wingbeat_m"}   # sweeping_wing_air: how far the air moves the robot
+# Defects that are not small: an optimum's re-simulation error, the collocation's (robird_flight's
+# coarse grid: 6e-2 in the motor's speed). Any other number past 1e-3 named like a defect is
+# taken for a physics value that must be listed in NOT_DEFECT (test_defects_are_small).
+LARGE_DEFECTS = {"verify_max_abs"}
 DEFECT_FACTOR = 10.0
 # Every other number: the same code and settings reproduce the committed run to the digit
 # on one machine; elsewhere the integrators' tolerances (rtol 1e-8 or tighter) and IPOPT's
@@ -104,6 +111,31 @@ def test_committed_results_are_current(name, tmp_path):
 def test_the_staleness_check_covers_every_problem():
     assert set(PROBLEMS) == {p if isinstance(p, str) else p.values[0] for p in STALENESS} | set(NOT_COMPARED)
     assert set(SLOW) <= set(PROBLEMS) and set(NOT_COMPARED) <= set(PROBLEMS)
+
+
+def _numbers(d, key=""):
+    """(key, value) of every float in a summary's metrics, nested dicts and lists included."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _numbers(v, k)
+    elif isinstance(d, list):
+        for v in d:
+            yield from _numbers(v, key)
+    elif isinstance(d, float):
+        yield key, d
+
+
+def test_defects_are_small():
+    """A number compared as a defect (allowed to shrink at will and to grow tenfold) is
+    round-off or integration error: below 1e-3 in every committed summary, or listed in
+    LARGE_DEFECTS; one past it is a physics value named like a defect (a drift the robot
+    really makes), which must be in NOT_DEFECT to be compared as a value."""
+    large = set()
+    for name in PROBLEMS:
+        metrics = json.loads((ROOT / "results" / name / "summary.json").read_text())["metrics"]
+        large |= {(name, k) for k, v in _numbers(metrics) if DEFECT.search(k) and k not in NOT_DEFECT
+                  and not WALL_TIME.fullmatch(k) and k not in LARGE_DEFECTS and abs(v) > 1e-3}
+    assert not large, f"named like defects but not small: {sorted(large)}"
 
 
 def test_the_comparison_catches_a_change():
