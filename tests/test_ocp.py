@@ -110,6 +110,33 @@ def test_structured_derivatives_equal_casadis(compile, tmp_path, monkeypatch):
         assert np.isclose(float(f1), float(f2)) and np.allclose(np.array(grad1), np.array(grad2), atol=1e-12)
 
 
+def test_block_derivatives_are_found_again_by_the_functions_hash(tmp_path, monkeypatch):
+    """Block derivatives compiled once are found again: in the process by the same function
+    built anew (the same object back), and by a new process in the disk cache, whose
+    library and saved patterns give the same nonzeros at the same places as differentiating
+    afresh (so a pattern saved with rows and columns mixed up, or a stale library, fails)."""
+    from phocp.ocp import nlp as nlp_mod
+    monkeypatch.setattr("phocp.ocp.nlp.CACHE", tmp_path)
+    monkeypatch.setattr("phocp.ocp.nlp._DERIVATIVES", {})
+
+    def point():
+        p, v = ca.SX.sym("p", 1), ca.SX.sym("v", 3)
+        return ca.Function("pt", [p, v], [ca.vertcat(p[0] * ca.sin(v[0]) * v[2], v[1] ** 3)])
+    made = nlp_mod.block_derivatives("pt", point(), compile=True)
+    assert nlp_mod.block_derivatives("pt", point(), compile=True) is made
+    assert len(list(tmp_path.glob("pt_derivatives_*.so"))) == 1 and len(list(tmp_path.glob("*.npz"))) == 1
+    monkeypatch.setattr("phocp.ocp.nlp._DERIVATIVES", {})     # a new process
+    loaded = nlp_mod.block_derivatives("pt", point(), compile=True)
+    fresh = nlp_mod.block_derivatives("pt", point(), compile=False)
+    p0, v0, w0 = [0.7], [0.3, -1.2, 2.0], [0.5, -2.0]
+    for (fj, (jr, jc), fh, (hr, hc)) in (loaded, made):
+        assert (list(jr), list(jc), list(hr), list(hc)) == tuple(map(list, (*fresh[1], *fresh[3])))
+        for a, b in zip(fj(p0, v0), fresh[0](p0, v0)):
+            assert np.allclose(np.array(a), np.array(b), rtol=1e-14, atol=0)
+        assert np.allclose(np.array(fh(p0, v0, w0)), np.array(fresh[2](p0, v0, w0)), rtol=1e-14, atol=0)
+    assert fresh[0].class_name() == "SXFunction" and loaded[0].class_name() != "SXFunction"   # from the library
+
+
 # -- against phocp.simulate ------------------------------------------------------------------
 def test_all_prescribed_reproduces_simulate():
     """With every joint prescribed the NLP is the collocation of the DAE alone: its states

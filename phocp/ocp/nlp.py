@@ -34,9 +34,23 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Block", "BlockNLP", "compiled", "CACHE"]
+__all__ = ["Block", "BlockNLP", "compiled", "block_derivatives", "CACHE"]
 
 CACHE = Path(os.environ.get("PHOCP_CACHE", Path.home() / ".cache" / "phocp"))
+
+
+def _build_library(lib: Path, fns, flags) -> None:
+    """Compile ``fns`` (CasADi Functions) into the shared library ``lib`` (``$CC`` or ``cc``)."""
+    cg = ca.CodeGenerator(f"{lib.stem}_gen", {"with_header": False})
+    for f in fns:
+        cg.add(f)
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+        c_file, so_file = Path(tmp) / "f.c", Path(tmp) / "f.so"
+        c_file.write_text(cg.dump())
+        subprocess.run([os.environ.get("CC", "cc"), *flags, "-shared", "-fPIC", "-o", str(so_file),
+                        str(c_file), "-lm"], check=True, capture_output=True)
+        os.replace(so_file, lib)
 
 
 def compiled(f: ca.Function, cache: Path | None = None, flags=("-O1",)) -> ca.Function:
@@ -45,18 +59,59 @@ def compiled(f: ca.Function, cache: Path | None = None, flags=("-O1",)) -> ca.Fu
     loaded back with ``casadi.external``. Only for evaluation (no derivatives of it)."""
     cg = ca.CodeGenerator(f"{f.name()}_gen", {"with_header": False})
     cg.add(f)
-    src = cg.dump()
-    key = hashlib.sha256((src + " ".join(flags)).encode()).hexdigest()[:20]
+    key = hashlib.sha256((cg.dump() + " ".join(flags)).encode()).hexdigest()[:20]
     lib = Path(CACHE if cache is None else cache) / f"{f.name()}_{key}.so"
     if not lib.exists():
-        lib.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
-            c_file, so_file = Path(tmp) / "f.c", Path(tmp) / "f.so"
-            c_file.write_text(src)
-            subprocess.run([os.environ.get("CC", "cc"), *flags, "-shared", "-fPIC", "-o", str(so_file),
-                            str(c_file), "-lm"], check=True, capture_output=True)
-            os.replace(so_file, lib)
+        _build_library(lib, [f], flags)
     return ca.external(f.name(), str(lib))
+
+
+# Derivatives of block functions already made in this process, by the hash of the block
+# function (its serialisation: the same expression graph gives the same derivatives).
+_DERIVATIVES: dict = {}
+
+
+def block_derivatives(name: str, fn: ca.Function, compile: bool = False, flags=("-O1",)):
+    """``(fj, J pattern, fh, H pattern)`` of a block function ``fn(p, v)``: value and
+    Jacobian nonzeros, the nonzeros of the upper triangle of the Hessian of ``omega . fn``
+    (``fh(p, v, omega)``), and their local patterns as (rows, cols). Made once per process
+    for the same function (a map's transcriptions share their collocation point); compiled
+    (``compile``), they and their patterns are kept in :data:`CACHE` under the hash of
+    ``fn``, so a new process loads them without differentiating or generating code."""
+    key = hashlib.sha256("|".join([fn.serialize(), name, str(compile), ca.__version__, *flags,
+                                   str(CACHE) if compile else ""]).encode()).hexdigest()[:20]
+    if key in _DERIVATIVES:
+        return _DERIVATIVES[key]
+    lib = Path(CACHE) / f"{name}_derivatives_{key}.so"
+    patterns = lib.with_suffix(".npz")
+    if compile and lib.exists() and patterns.exists():
+        pt = np.load(patterns)
+        out = (ca.external(f"{name}_jac", str(lib)), (pt["jr"].tolist(), pt["jc"].tolist()),
+               ca.external(f"{name}_hess", str(lib)), (pt["hr"].tolist(), pt["hc"].tolist()))
+        _DERIVATIVES[key] = out
+        return out
+    p = ca.SX.sym("p", fn.size1_in(0))
+    v = ca.SX.sym("v", fn.size1_in(1))
+    w = ca.SX.sym("omega", fn.size1_out(0))
+    y = fn(p, v)
+    J = ca.jacobian(y, v)
+    H = ca.triu(ca.hessian(ca.dot(w, y), v)[0])
+    fj = ca.Function(f"{name}_jac", [p, v], [y, ca.vertcat(*J.nonzeros()) if J.nnz() else ca.SX(0, 1)])
+    fh = ca.Function(f"{name}_hess", [p, v, w], [ca.vertcat(*H.nonzeros()) if H.nnz() else ca.SX(0, 1)])
+    (jr, jc), (hr, hc) = J.sparsity().get_triplet(), H.sparsity().get_triplet()
+    if compile:
+        try:
+            _build_library(lib, [fj, fh], flags)
+            fj, fh = ca.external(fj.name(), str(lib)), ca.external(fh.name(), str(lib))
+            tmp = patterns.with_name(f"{patterns.stem}.{os.getpid()}.npz")
+            np.savez(tmp, jr=np.asarray(jr, int), jc=np.asarray(jc, int),
+                     hr=np.asarray(hr, int), hc=np.asarray(hc, int))
+            os.replace(tmp, patterns)   # last, whole: a library with its patterns is complete
+        except (OSError, subprocess.CalledProcessError):  # no C compiler: evaluate as SX
+            pass
+    out = (fj, (jr, jc), fh, (hr, hc))
+    _DERIVATIVES[key] = out
+    return out
 
 
 @dataclass(frozen=True)
@@ -140,24 +195,8 @@ class BlockNLP:
     # -- derivative structure ------------------------------------------------------------
     def _block_derivatives(self, compile: bool = False):
         """Per block: value+Jacobian function, Hessian function, and their local patterns
-        (the functions compiled to C when ``compile``)."""
-        out = []
-        for b in self.blocks:
-            p = ca.SX.sym("p", b.fn.size1_in(0))
-            v = ca.SX.sym("v", b.n_in)
-            w = ca.SX.sym("omega", b.n_out)
-            y = b.fn(p, v)
-            J = ca.jacobian(y, v)
-            H = ca.triu(ca.hessian(ca.dot(w, y), v)[0])
-            fj = ca.Function(f"{b.name}_jac", [p, v], [y, ca.vertcat(*J.nonzeros()) if J.nnz() else ca.SX(0, 1)])
-            fh = ca.Function(f"{b.name}_hess", [p, v, w], [ca.vertcat(*H.nonzeros()) if H.nnz() else ca.SX(0, 1)])
-            if compile:
-                try:
-                    fj, fh = compiled(fj), compiled(fh)
-                except (OSError, subprocess.CalledProcessError):  # no C compiler: evaluate as SX
-                    pass
-            out.append((fj, J.sparsity().get_triplet(), fh, H.sparsity().get_triplet()))
-        return out
+        (:func:`block_derivatives`; compiled to C when ``compile``)."""
+        return [block_derivatives(b.name, b.fn, compile) for b in self.blocks]
 
     def _jacobian_pattern(self, local):
         """Pattern of jac g (CSC), and ``(a_nz, Q)`` with ``nz = a_nz + Q @ sources``."""
