@@ -74,15 +74,10 @@ def plain_solver(tr):
 def rebuilt_derivatives(name, fn, compile=False, flags=("-O1",)):
     """The block derivatives as made before the cache: differentiated, and each function's
     C code generated (to hash it) and its library loaded, at every transcription."""
-    p, v, w = ca.SX.sym("p", fn.size1_in(0)), ca.SX.sym("v", fn.size1_in(1)), ca.SX.sym("omega", fn.size1_out(0))
-    y = fn(p, v)
-    J = ca.jacobian(y, v)
-    H = ca.triu(ca.hessian(ca.dot(w, y), v)[0])
-    fj = ca.Function(f"{name}_jac", [p, v], [y, ca.vertcat(*J.nonzeros()) if J.nnz() else ca.SX(0, 1)])
-    fh = ca.Function(f"{name}_hess", [p, v, w], [ca.vertcat(*H.nonzeros()) if H.nnz() else ca.SX(0, 1)])
+    fj, J, fh, H = nlp.differentiated(name, fn)
     if compile:
         fj, fh = nlp.compiled(fj, flags=flags), nlp.compiled(fh, flags=flags)
-    return fj, J.sparsity().get_triplet(), fh, H.sparsity().get_triplet()
+    return fj, J, fh, H
 
 
 def run(variant: str, method, guess) -> dict:

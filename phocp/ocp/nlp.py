@@ -66,6 +66,20 @@ def compiled(f: ca.Function, cache: Path | None = None, flags=("-O1",)) -> ca.Fu
     return ca.external(f.name(), str(lib))
 
 
+def differentiated(name: str, fn: ca.Function):
+    """``(fj, J pattern, fh, H pattern)`` of ``fn(p, v)`` as SX functions (see
+    :func:`block_derivatives`), differentiated afresh."""
+    p = ca.SX.sym("p", fn.size1_in(0))
+    v = ca.SX.sym("v", fn.size1_in(1))
+    w = ca.SX.sym("omega", fn.size1_out(0))
+    y = fn(p, v)
+    J = ca.jacobian(y, v)
+    H = ca.triu(ca.hessian(ca.dot(w, y), v)[0])
+    fj = ca.Function(f"{name}_jac", [p, v], [y, ca.vertcat(*J.nonzeros()) if J.nnz() else ca.SX(0, 1)])
+    fh = ca.Function(f"{name}_hess", [p, v, w], [ca.vertcat(*H.nonzeros()) if H.nnz() else ca.SX(0, 1)])
+    return fj, J.sparsity().get_triplet(), fh, H.sparsity().get_triplet()
+
+
 # Derivatives of block functions already made in this process, by the hash of the block
 # function (its serialisation: the same expression graph gives the same derivatives).
 _DERIVATIVES: dict = {}
@@ -90,15 +104,7 @@ def block_derivatives(name: str, fn: ca.Function, compile: bool = False, flags=(
                ca.external(f"{name}_hess", str(lib)), (pt["hr"].tolist(), pt["hc"].tolist()))
         _DERIVATIVES[key] = out
         return out
-    p = ca.SX.sym("p", fn.size1_in(0))
-    v = ca.SX.sym("v", fn.size1_in(1))
-    w = ca.SX.sym("omega", fn.size1_out(0))
-    y = fn(p, v)
-    J = ca.jacobian(y, v)
-    H = ca.triu(ca.hessian(ca.dot(w, y), v)[0])
-    fj = ca.Function(f"{name}_jac", [p, v], [y, ca.vertcat(*J.nonzeros()) if J.nnz() else ca.SX(0, 1)])
-    fh = ca.Function(f"{name}_hess", [p, v, w], [ca.vertcat(*H.nonzeros()) if H.nnz() else ca.SX(0, 1)])
-    (jr, jc), (hr, hc) = J.sparsity().get_triplet(), H.sparsity().get_triplet()
+    fj, (jr, jc), fh, (hr, hc) = differentiated(name, fn)
     if compile:
         try:
             _build_library(lib, [fj, fh], flags)
