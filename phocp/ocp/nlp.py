@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Block", "BlockNLP", "compiled", "block_derivatives", "CACHE"]
+__all__ = ["Block", "BlockNLP", "compiled", "block_derivatives", "differentiated", "CACHE"]
 
 CACHE = Path(os.environ.get("PHOCP_CACHE", Path.home() / ".cache" / "phocp"))
 
