@@ -4,12 +4,13 @@ MuJoCo integrates with RK4, Pinocchio with scipy's DOP853, and the hand-written 
 the same dynamics written by hand in CasADi and integrated with CVODES.
 
 The same models (``benchmarks/models.py``: base_flapping, base_flapping with one wing 90
-degrees behind, and flexible wings of N = 1 ... 64 passive sections per side) are built in
-the tools (the hand-written CasADi model, ``handwritten.py``, exists for the two
-base_flapping models only), checked to agree with phocp over 1.75 s (MuJoCo and Pinocchio:
+degrees behind, large_flapping (a sphere whose wings flap at joint angles 0.5 sin(2 pi 2 t),
+outputs every 0.02 s, its error on fixed momentum scales: models.py), and flexible wings of
+N = 1 ... 64 passive sections per side) are built in the tools (the hand-written CasADi
+model, ``handwritten.py``, exists for the three rigid models only), checked to agree with phocp over 1.75 s (MuJoCo and Pinocchio:
 every body's pose to 1e-5; the hand-written model, the same equations: every pose and the
 momentum to the tighter target, 1e-9, both at rtol 1e-12), then timed simulating 20 s
-(zero gravity, free-flying body, output every 0.01 s, 2001 samples) at two error targets,
+(zero gravity, free-flying body, output every 0.01 s, 2001 samples; large_flapping 0.02 s) at two error targets,
 1e-6 and 1e-9.
 
 The error of a run is the worst of
@@ -21,12 +22,14 @@ both on the output grid; the two scales come from one MuJoCo run (RK4, h = 2.5 m
 model, so every tool is measured against the same numbers.
 
 Settings searched (``runners.py`` says how each tool is driven): phocp rtol with
-atol = rtol*1e-4, method cvodes and idas (what "auto" picks is one of them), compiled to C
-(``compile=True``; IDAS up to ``--compile-max-dof``); Pinocchio/scipy DOP853 rtol, atol = rtol*1e-4; MuJoCo the RK4 timestep
+atol = rtol*1e-4, method cvodes and idas, compiled to C (``compile=True``; IDAS up to
+``--compile-max-dof``), and on the rigid models "default" too: only rtol given, atol, method
+and compile left at what a user gets (its own table in table.md, with the ratios issue 16
+asks for); Pinocchio/scipy DOP853 rtol, atol = rtol*1e-4; MuJoCo the RK4 timestep
 10 ms / 2^k; hand-written CasADi CVODES Adams rtol, atol = rtol*1e-4, with a fixed-point
 and with a Newton corrector, its right-hand side compiled to C. rtols step by sqrt(10).
 For each tool, method and target the *loosest* setting whose error is under the target is
-found: on the two base models by sweeping every setting from the loosest on (these give the
+found: on the rigid models by sweeping every setting from the loosest on (these give the
 accuracy-vs-time curves), on the flexible wings by walking from a guess (the previous N's
 answer). A run that would pass ``--max-run-s`` ends the walk towards tighter settings (the
 target is then recorded as missed, with the best error reached); a tool and method whose
@@ -45,6 +48,7 @@ One thread per tool (OMP/OPENBLAS/MKL_NUM_THREADS=1 unless set).
 
     python benchmarks/compare.py            # the full benchmark (about 15 min on 2 cores)
     python benchmarks/compare.py --quick --out /tmp/bench   # 2 s horizon, 1 repeat, N in (1, 2)
+    python benchmarks/compare.py --models large_flapping --out results/benchmarks/large_flapping
 
 Writes summary.json (``rows``: one per model, tool and target), table.md,
 accuracy_vs_time.png and time_vs_n.png to ``--out`` (default results/benchmarks/; with
@@ -95,7 +99,7 @@ def log(msg: str = "") -> None:
 # one run, optionally in a forked child with a timeout
 # ---------------------------------------------------------------------------------------
 def _execute(sim, setting: dict, t_final: float, finish: bool = True) -> runners.Run:
-    if sim.tool == "phocp":
+    if sim.tool == "phocp":     # method "default": the user's defaults (runners.PhocpSim.run)
         r = sim.run(setting["rtol"], setting["method"], t_final=t_final)
     elif sim.tool == "mujoco":
         r = sim.run(setting["timestep"], t_final=t_final)
@@ -147,27 +151,36 @@ def run_limited(sim, setting: dict, t_final: float, timeout: float) -> runners.R
 # per model: agreement, scales, search, timing
 # ---------------------------------------------------------------------------------------
 def phocp_methods(sim) -> list[str]:
-    """The phocp methods searched: CVODES (Adams on the explicit form) and IDAS (the DAE).
-    "auto" is one of the two, so it is not searched apart (each row records the method)."""
-    return ["cvodes", "idas"]
+    """The phocp methods searched: CVODES (Adams on the explicit form) and IDAS (the DAE),
+    compiled; on the models that are swept (not the flexible wings) also "default", what a
+    user gets who gives only rtol (atol, method and compile left at their defaults)."""
+    return (["default"] if swept(sim.spec) else []) + ["cvodes", "idas"]
+
+
+def swept(spec) -> bool:
+    """Searched over every setting (accuracy-vs-time curves) rather than walked from a guess."""
+    return not spec.name.startswith("flex_")
 
 
 def agreement(sims: dict, args) -> dict:
-    """Every tool against phocp over T_CHECK: body pose over time, every body's pose at the
-    end, energy, work and momentum (scaled by the reference's peaks)."""
+    """Every tool against phocp over T_CHECK (rounded up to whole output intervals, so that
+    every tool samples the same times): body pose over time, every body's pose at the end,
+    energy, work and momentum (scaled by the reference's peaks)."""
     ph_sim = sims["phocp"]
+    dt = ph_sim.spec.dt
+    t_check = dt * np.ceil(T_CHECK / dt - 1e-9)
     ref = None
     tried = []
     for method, rtol in [("cvodes", 1e-9), ("idas", 1e-9), ("idas", 1e-8),
                          ("idas", 1e-7), ("idas", 1e-6)]:
         if method not in phocp_methods(ph_sim):
             continue
-        r = run_limited(ph_sim, {"method": method, "rtol": rtol}, T_CHECK, args.max_run_s * 2)
+        r = run_limited(ph_sim, {"method": method, "rtol": rtol}, t_check, args.max_run_s * 2)
         tried.append(f"{method} rtol={rtol:g}: {'ok' if r.ok else r.message}")
         if r.ok:
             ref = r
             break
-    out = {"t_check": T_CHECK, "phocp_reference": ref.setting if ref else None,
+    out = {"t_check": t_check, "phocp_reference": ref.setting if ref else None,
            "phocp_tried": tried, "tools": {}}
     if ref is None:
         return out
@@ -182,7 +195,7 @@ def agreement(sims: dict, args) -> dict:
         base, tol, checked = ref, AGREE_TOL, ("body_pose", "all_poses_end")
         if tool == "casadi":
             if tight is None:
-                tight = run_limited(ph_sim, {"method": "cvodes", "rtol": 1e-12}, T_CHECK,
+                tight = run_limited(ph_sim, {"method": "cvodes", "rtol": 1e-12}, t_check,
                                     args.max_run_s * 2)
             if not tight.ok:
                 out["tools"][tool] = {"ok": False, "message": "phocp's rtol 1e-12 reference "
@@ -190,7 +203,7 @@ def agreement(sims: dict, args) -> dict:
                 continue
             base, tol = tight, min(TARGETS)
             checked = ("body_pose", "all_poses_end", "momentum", "momentum_end")
-        r = run_limited(sims[tool], setting, T_CHECK, args.max_run_s * 2)
+        r = run_limited(sims[tool], setting, t_check, args.max_run_s * 2)
         if not r.ok:
             out["tools"][tool] = {"ok": False, "message": f"agreement run did not finish: {r.message}"}
             continue
@@ -257,7 +270,8 @@ def search(tool: str, sim, scales, args) -> list[dict]:
                 return cache[i]
             st = group[i]
             r = run_limited(sim, st, args.t_final, timeout)
-            e = r.errors(*scales) if r.ok else {"energy": None, "momentum": None, "error": None}
+            e = r.errors(*scales, sim.spec.scales) if r.ok else \
+                {"energy": None, "momentum": None, "error": None}
             pt = {"setting": {**st, **{k: v for k, v in r.setting.items() if k not in st}},
                   "wall_s": r.wall_s, "ok": r.ok, "message": r.message, "group": gname,
                   "index": i, **e}
@@ -339,7 +353,7 @@ def _fmt_setting(s: dict) -> str:
     if "timestep" in s:
         return f"RK4 h={s['timestep']:.3g}"
     m = s.get("method", "DOP853")
-    c = " C" if s.get("compile") or s.get("codegen") else ""
+    c = " C" if s.get("compile") or s.get("compiled") or s.get("codegen") else ""
     return f"{m}{c} rtol={s['rtol']:.1e}"
 
 
@@ -365,7 +379,7 @@ def bench_model(spec, args) -> dict:
 
     agree = agreement(sims, args) if "phocp" in sims else {}
     if agree:
-        log(f"  agreement over {T_CHECK} s vs phocp ({agree.get('phocp_reference')}):")
+        log(f"  agreement over {agree['t_check']:g} s vs phocp ({agree.get('phocp_reference')}):")
         for tool, d in agree["tools"].items():
             if d.get("ok") is None or "body_pose" not in d:
                 log(f"    {tool}: FAILED {d.get('message', '')}")
@@ -377,7 +391,9 @@ def bench_model(spec, args) -> dict:
     # scales: one fine MuJoCo run (RK4 at 2.5 ms: error ~1e-8, cheap at any N)
     sc = run_limited(sims["mujoco"], {"timestep": 0.0025}, args.t_final, args.max_run_s * 2)
     scales = (float(np.max(sc.K)), float(np.max(np.abs(sc.P_body))))
-    log(f"  scales: peak kinetic energy {scales[0]:.4g} J, exchanged momentum {scales[1]:.4g}")
+    log(f"  scales: peak kinetic energy {scales[0]:.4g} J, exchanged momentum "
+        + (f"{scales[1]:.4g}" if spec.scales is None else
+           f"linear {spec.scales['linear']:.4g}, angular {spec.scales['angular']:.4g} (fixed)"))
 
     searched, chosen = {}, {}
     for tool, sim in sims.items():
@@ -388,7 +404,7 @@ def bench_model(spec, args) -> dict:
                                "message": "not timed: agreement with phocp not shown",
                                "energy": None, "momentum": None, "error": None}]
             continue
-        args.sweep = spec.name.startswith("base_flapping")
+        args.sweep = swept(spec)
         searched[tool] = search(tool, sim, scales, args)
         for target in args.targets:
             chosen[tool, target] = candidates(searched[tool], target)
@@ -449,8 +465,8 @@ def bench_model(spec, args) -> dict:
                 line += f"  {row['tool']} {w} ({e}{'' if row['reached'] else ', MISSED'})"
         log(line)
     return {"spec": spec, "rows": rows, "setup_s": setup, "agreement": agree,
-            "scales": {"peak_kinetic_J": scales[0], "exchanged_momentum": scales[1]},
-            "search": searched}
+            "scales": {"peak_kinetic_J": scales[0], "exchanged_momentum": scales[1]
+                       if spec.scales is None else spec.scales}, "search": searched}
 
 
 # ---------------------------------------------------------------------------------------
@@ -508,11 +524,12 @@ def _cell(row) -> str:
 
 
 def table(results: list[dict], args) -> str:
-    lines = [f"Wall time to simulate {args.t_final:g} s (output every 0.01 s), median of up to "
+    dts = ", ".join(sorted({f"{r['spec'].name} {r['spec'].dt:g} s" for r in results}))
+    lines = [f"Wall time to simulate {args.t_final:g} s (output every dt: {dts}), median of up to "
              f"{args.repeat} interleaved runs; in brackets the error reached and the setting. "
              "Ratios: the other tool's time over phocp's (both reaching the target). "
              "phocp and the hand-written CasADi model run compiled C (\"C\"); the hand-written "
-             "model exists for the two base_flapping models only.", "",
+             "model exists for the rigid models only.", "",
              "| model | target | phocp | MuJoCo (RK4) | Pinocchio + scipy (DOP853) "
              "| hand-written CasADi + CVODES | MuJoCo / phocp | Pinocchio / phocp | casadi / phocp |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -527,6 +544,8 @@ def table(results: list[dict], args) -> str:
                 return f"{o['wall_s'] / p['wall_s']:.1f}x"
             lines.append(f"| {res['spec'].name} | {target:.0e} | {_cell(p)} | {_cell(m)} | "
                          f"{_cell(q)} | {_cell(c)} | {ratio(m)} | {ratio(q)} | {ratio(c)} |")
+
+    lines += defaults_table(results, args)
 
     def num(v, digits):
         return "-" if v is None else f"{v:.{digits}f}"
@@ -545,6 +564,46 @@ def table(results: list[dict], args) -> str:
                      f"{num(s.get('mujoco'), 4)} | {num(s.get('pinocchio'), 4)} | "
                      f"{num(s.get('casadi'), 4)} | {num(s.get('casadi_compile'), 3)} |")
     return "\n".join(lines) + "\n"
+
+
+def _group_cell(row, group: str):
+    """(wall_s, point) of the row's candidate from setting group ``group``, or None."""
+    if row is None or row["wall_s"] is None or not row["reached"]:
+        return None
+    cands = [(row["wall_s"], row["setting"], row["error_reached"])] + \
+        [(c["wall_s"], c["setting"], c["error"]) for c in row.get("other_candidates", [])]
+    return next((c for c in cands if c[1].get("method") == group), None)
+
+
+def defaults_table(results: list[dict], args) -> list[str]:
+    """phocp as a user gets it (only the tolerances given) against the others, same run."""
+    lines = ["", "phocp with the defaults a user gets (only rtol given: atol, method and compile "
+             "left at their defaults; the settings it ran in brackets), timed in the "
+             "same interleaved runs. Last column: the hand-written model at 1e-6 over phocp's "
+             "defaults at each target (issue 16 asks for at least 1 at 1e-9).", "",
+             "| model | target | phocp defaults | Pinocchio / it | MuJoCo / it "
+             "| hand-written / it | hand-written at 1e-6 / it |", "|---|---|---|---|---|---|---|"]
+    for res in results:
+        by = {(r["tool"], r["error_target"]): r for r in res["rows"]}
+        if not any(p.get("group") == "default" for p in res["search"].get("phocp", [])):
+            continue
+        hand6 = by.get(("casadi", 1e-6))
+        for target in args.targets:
+            d = _group_cell(by.get(("phocp", target)), "default")
+            if d is None:
+                lines.append(f"| {res['spec'].name} | {target:.0e} | not reached | - | - | - | - |")
+                continue
+            wall, st, err = d
+
+            def over(o):
+                ok = o and o["wall_s"] and o["reached"]
+                return f"{o['wall_s'] / wall:.1f}x" if ok else "-"
+            ran = f"{st.get('ran', '?')}{' C' if st.get('compiled') else ''}"
+            lines.append(f"| {res['spec'].name} | {target:.0e} | {wall * 1e3:.1f} ms ({err:.0e}, "
+                         f"{ran} rtol={st['rtol']:.1e}) | {over(by.get(('pinocchio', target)))} | "
+                         f"{over(by.get(('mujoco', target)))} | {over(by.get(('casadi', target)))} | "
+                         f"{over(hand6)} |")
+    return lines
 
 
 COLORS = {"phocp": "tab:blue", "mujoco": "tab:orange", "pinocchio": "tab:green",
@@ -571,7 +630,7 @@ def plots(results: list[dict], args, out: Path) -> None:
                                   if tool in ("phocp", "casadi") else tool, []).append(p)
             for g, gp in groups.items():
                 gp = sorted(gp, key=lambda p: p.get("index", 0))
-                style = "--" if g in ("idas", "adams-newton") else "-"
+                style = {"idas": "--", "adams-newton": "--", "default": ":"}.get(g, "-")
                 label = f"{tool} {g}" if tool in ("phocp", "casadi") else tool
                 ax.loglog([p["wall_s"] for p in gp], [max(p["error"], 1e-16) for p in gp],
                           style, marker="o", ms=3, color=COLORS[tool], label=label, alpha=0.8)
@@ -643,6 +702,9 @@ def main(argv=None) -> dict:
     p.add_argument("--ns", type=int, nargs="*", default=None, help="flexible-wing N values")
     p.add_argument("--max-run-s", type=float, default=None, help="time cap of one search run")
     p.add_argument("--tools", nargs="*", default=list(TOOLS))
+    p.add_argument("--models", nargs="*", default=None,
+                   help="the models to run, by name (default: base_flapping, base_flapping_roll, "
+                        "large_flapping and flex_N for the --ns)")
     p.add_argument("--compile-max-dof", type=int, default=COMPILE_MAX_DOF,
                    help="phocp's IDAS runs compiled C on models of at most this many DOF, "
                         f"CasADi's virtual machine above (default {COMPILE_MAX_DOF}: up to "
@@ -682,8 +744,12 @@ def main(argv=None) -> dict:
     log(f"cross-tool benchmark: {args.t_final:g} s simulated, targets {args.targets}, "
         f"repeat {args.repeat}, N {args.ns}; {versions}")
     t_start = time.perf_counter()
-    specs = [models.base_flapping(), models.base_flapping(-np.pi / 2, "base_flapping_roll")] + \
-        [models.flexible(n) for n in args.ns]
+    specs = models.catalogue(args.ns)
+    if args.models is not None:
+        unknown = sorted(set(args.models) - {s.name for s in specs})
+        if unknown:
+            p.error(f"--models: no model {unknown}; the models are {[s.name for s in specs]}")
+        specs = [s for s in specs if s.name in args.models]
     results = []
     for k, spec in enumerate(specs):
         res = bench_model(spec, args)
@@ -696,7 +762,7 @@ def main(argv=None) -> dict:
     summary = {
         "description": "wall time to simulate the models at an error target; error = max(energy "
                        "balance / peak kinetic energy, momentum drift / exchanged momentum)",
-        "t_final": args.t_final, "dt": runners.DT, "targets": list(args.targets),
+        "t_final": args.t_final, "dt": {s.name: s.dt for s in specs}, "targets": list(args.targets),
         "repeat": args.repeat, "quick": quick, "machine": {"cpus": os.cpu_count(),
                                                           "platform": platform.platform()},
         "versions": versions, "rows": rows,

@@ -2,7 +2,8 @@
 is measured against ("the same dynamics written by hand", issue 6).
 
 What a careful researcher would write without phocp, reading every number from the
-:class:`~models.Spec` of ``models.base_flapping`` (or ``base_flapping_roll``): a
+:class:`~models.Spec` of ``models.base_flapping`` (or ``base_flapping_roll``,
+``large_flapping``): a
 free-floating body and two plate wings on revolute joints whose angles are prescribed in
 closed form. Conventions (the same as phocp's, so the outputs compare directly): a twist is
 ``T = (omega, v)``, a wrench ``(tau, f)``; ``H_a_b`` is the pose of b in a; ``T_c`` is c's
@@ -31,7 +32,8 @@ The drive torque is the hinge's share of wing i's wrench,
 the energy balance ``K(t) - K(0) = W(t)`` is integrated under error control, as the other
 tools do. Zero gravity, no springs: E = K. Outputs (evaluated after the run, not timed):
 kinetic energy, the tree's world momentum ``Ad(H_0_b^-1)^T (G_b T_b + sum A_i^T G_i T_i)``
-(angular about the world origin, linear), the body's own, and every pose.
+(angular about the world origin, linear), the body's own, the tree's centre of mass and
+every pose.
 
 Integration: ``casadi.integrator("cvodes", ...)`` on the output grid, Adams with a
 fixed-point corrector (no Jacobian; faster than Newton on these non-stiff dynamics),
@@ -55,7 +57,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from models import Spec
+from models import Spec, rate_sine
 
 FLAGS = ("-O2", "-shared", "-fPIC")
 
@@ -145,7 +147,7 @@ def check(spec: Spec) -> None:
     if spec.bodies[0].parent != -1 or any(b.parent != 0 or not b.prescribed
                                           for b in spec.children):
         raise ValueError(f"handwritten: {spec.name} is not a body with prescribed wings "
-                         f"(written by hand for base_flapping and base_flapping_roll only)")
+                         f"(base_flapping, base_flapping_roll and large_flapping are)")
 
 
 def build(spec: Spec) -> dict:
@@ -162,12 +164,12 @@ def build(spec: Spec) -> dict:
     M = G_b
     rhs = ad(T_b).T @ (G_b @ T_b)
     h_b = G_b @ T_b                        # the tree's momentum in the body frame
+    mass, first = body.mass, body.mass * ca.DM(body.com)   # first moment of mass, body frame
     K = 0.5 * ca.dot(T_b, G_b @ T_b)
     wings, poses = [], {}
     for i in spec.prescribed:
         wing = spec.children[i]
-        _, amp, freq, phase = wing.drive
-        omega = 2 * np.pi * freq
+        amp, omega, phase = rate_sine(wing.drive)      # qdot = amp sin(omega t + phase)
         q = -amp / omega * (ca.cos(omega * t + phase) - np.cos(phase))
         qd = amp * ca.sin(omega * t + phase)
         qdd = amp * omega * ca.cos(omega * t + phase)
@@ -188,6 +190,7 @@ def build(spec: Spec) -> dict:
         rhs = rhs + A_i.T @ bias_i - AG @ c_i
         h_b = h_b + AG @ T_i
         K = K + 0.5 * ca.dot(T_i, G_i @ T_i)
+        mass, first = mass + wing.mass, first + wing.mass * (R_b_i @ ca.DM(wing.com) + o_b_i)
         wings.append((A_i, G_i, X_i, T_i, c_i, bias_i, qd))
         poses[wing.name] = (R_b_i, o_b_i)
 
@@ -204,7 +207,8 @@ def build(spec: Spec) -> dict:
     H = {body.name: (R_0_b, p_0_b)}
     for name, (R, o) in poses.items():
         H[name] = (R_0_b @ R, R_0_b @ o + p_0_b)
-    out, layout = [K, W, A_0 @ h_b, A_0 @ (G_b @ T_b)], {"K": 1, "W": 1, "P": 6, "P_body": 6}
+    out = [K, W, A_0 @ h_b, A_0 @ (G_b @ T_b), R_0_b @ first / mass + p_0_b]
+    layout = {"K": 1, "W": 1, "P": 6, "P_body": 6, "com": 3}
     for name, (R, o) in H.items():
         out.append(ca.reshape(ca.horzcat(R, o).T, 12, 1))
         layout[f"H:{name}"] = 12
@@ -263,7 +267,7 @@ class Handwritten:
         return ca.integrator("flapping", "cvodes", f, 0.0, grid[1:], opts)
 
     def sample(self, t: np.ndarray, X: np.ndarray) -> dict:
-        """Outputs at the samples: ``{"K", "W", "P", "P_body", "H:<body>"}``, shaped (N, ...)."""
+        """Outputs at the samples: ``{"K", "W", "P", "P_body", "com", "H:<body>"}``, shaped (N, ...)."""
         Y = np.array(self.outputs.map(len(t))(t[None, :], X.T)).T
         out, s = {}, 0
         for key, n in self.layout.items():

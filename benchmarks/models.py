@@ -1,10 +1,12 @@
 """The benchmark's models, described once and built three times: phocp, Pinocchio, MuJoCo.
 
 A :class:`Spec` is a tree of rigid bodies in plain numbers: a free-flying root and children
-on revolute joints, each joint either prescribed (a sine *rate* ``A sin(2 pi f t + phi)``,
-angle and acceleration in closed form) or a passive spring-damper
-(``tau = -k q - c qdot``). Zero gravity; everything starts at rest except the prescribed
-joints, which start at their prescribed rate.
+on revolute joints, each joint either prescribed or a passive spring-damper
+(``tau = -k q - c qdot``). A prescribed joint follows a sine, of its *rate*
+(``qdot = A sin(2 pi f t + phi)``) or of its *angle* (``q = A sin(2 pi f t + phi) - A sin(phi)``),
+angle, rate and acceleration in closed form (:func:`rate_sine`: every tool but phocp is
+driven by the rate form, which both kinds share). Zero gravity; everything starts at rest
+except the prescribed joints, which start at their prescribed rate.
 
 Models (see :func:`catalogue`):
 
@@ -13,6 +15,14 @@ Models (see :func:`catalogue`):
   chord 0.2 m, hinged about x at y = +-0.15 m, rate 0.5 sin(2 pi 2 t) rad/s). The body bobs.
 - ``base_flapping_roll``: the same with the right wing 90 degrees behind (phase -pi/2), so
   the body rolls (and pitches and yaws a little) as well.
+- ``large_flapping``: the hard variant (issue 16): body a solid sphere 0.73 kg, r 0.15 m
+  (inertia 2/5 m r^2), base_flapping's wings, both joint *angles* 0.5 sin(2 pi 2 t)
+  (rate 2 pi rad/s at peak, 12 times base_flapping's), outputs every 0.02 s. The body heaves
+  (the wings are mirror images: it neither turns nor sways) and drifts, since the wings start
+  at full rate from a body at rest. Its error (:attr:`Spec.scales`) is the energy balance
+  over the peak kinetic energy and the drifts of total linear and angular momentum (about the
+  centre of mass) over what the wings exchange at peak rate: ``2 m_w d A w`` and
+  ``2 (I_xx + m_w d^2) A w`` (d = 0.25 m, hinge to wing centre; I_xx the wing's own).
 - ``flex_N``: the wings made flexible. Each side is a chain of thin plates (chord 0.2 m) on
   revolute joints about x: a prescribed root section (span 0.1 m, 0.002 kg, the same rate
   as base_flapping) and N passive spring-damper sections sharing the remaining 0.4 m and
@@ -53,7 +63,8 @@ class BodySpec:
     H0: np.ndarray              # root: H_0_p(0); child: H_p_c(0) in the parent frame
     axis: np.ndarray | None = None   # revolute axis, parent frame
     point: np.ndarray | None = None  # a point on it, parent frame
-    drive: tuple = ()           # ("sine", A, f, phase) rate | ("spring", k, c)
+    drive: tuple = ()           # ("sine", A, f, phase) rate | ("sine_angle", A, f, phase)
+                                # angle | ("spring", k, c)
 
     @property
     def mass(self) -> float:
@@ -69,7 +80,21 @@ class BodySpec:
 
     @property
     def prescribed(self) -> bool:
-        return bool(self.drive) and self.drive[0] == "sine"
+        return bool(self.drive) and self.drive[0] in SINES
+
+
+SINES = ("sine", "sine_angle")
+
+
+def rate_sine(drive: tuple) -> tuple[float, float, float]:
+    """A prescribed drive as the sine of its rate, ``(a, w, psi)``: ``qdot = a sin(w t + psi)``,
+    ``q = -a/w (cos(w t + psi) - cos psi)``, ``qddot = a w cos(w t + psi)``. An angle sine
+    ``A sin(w t + phi)`` is the rate sine ``a = A w``, ``psi = phi + pi/2``."""
+    kind, A, f, phi = drive
+    w = 2 * np.pi * f
+    if kind == "sine_angle":
+        return A * w, w, phi + np.pi / 2
+    return A, w, phi
 
 
 @dataclass
@@ -77,6 +102,9 @@ class Spec:
     name: str
     bodies: list
     info: dict = field(default_factory=dict)
+    dt: float = 0.01            # output interval (s)
+    scales: dict | None = None  # the error's fixed scales (``large_flapping``); None: the
+                                # benchmark's own (compare.py), momentum about the origin
 
     @property
     def children(self):
@@ -95,12 +123,16 @@ class Spec:
         """Closed-form (q, qdot, qddot) of the prescribed joints at time t (arrays)."""
         q, qd, qdd = [], [], []
         for k in self.prescribed:
-            _, A, f, phi = self.children[k].drive
-            w = 2 * np.pi * f
-            q.append(-A / w * (np.cos(w * t + phi) - np.cos(phi)))
-            qd.append(A * np.sin(w * t + phi))
-            qdd.append(A * w * np.cos(w * t + phi))
+            a, w, psi = rate_sine(self.children[k].drive)
+            q.append(-a / w * (np.cos(w * t + psi) - np.cos(psi)))
+            qd.append(a * np.sin(w * t + psi))
+            qdd.append(a * w * np.cos(w * t + psi))
         return np.array(q), np.array(qd), np.array(qdd)
+
+    def sines(self):
+        """``(a, w, psi)`` arrays of the prescribed joints' rate sines (:func:`rate_sine`)."""
+        return np.array([rate_sine(self.children[k].drive) for k in self.prescribed],
+                        float).reshape(-1, 3).T
 
     def springs(self):
         """(k, c) arrays of the passive joints, in ``passive`` order."""
@@ -127,6 +159,27 @@ def base_flapping(phase_R: float = 0.0, name: str = "base_flapping") -> Spec:
             np.array([-s, 0.0, 0.0]), np.array([0.0, s * WING["hinge"], 0.0]),
             ("sine", AMPLITUDE, FREQUENCY, phase)))
     return Spec(name, bodies, {"phase_R_rad": phase_R, "dof": 8})
+
+
+LARGE_AMPLITUDE, WING_ARM = 0.5, 0.25   # rad (angle); m, hinge to wing centre
+
+
+def large_flapping(name: str = "large_flapping") -> Spec:
+    """A sphere with base_flapping's wings, flapping at joint angles 0.5 sin(2 pi 2 t)."""
+    body = BodySpec("body", -1, inertia.sphere(BODY["m"], BODY["radius"]), np.eye(4))
+    bodies = [body]
+    for side, s in (("L", 1.0), ("R", -1.0)):
+        bodies.append(BodySpec(
+            f"wing_{side}", 0, inertia.plate(WING["m"], span=WING["span"], chord=WING["chord"],
+                                             span_axis="y"),
+            ph.pose(xyz=(0, s * (WING["hinge"] + WING_ARM), 0)),
+            np.array([-s, 0.0, 0.0]), np.array([0.0, s * WING["hinge"], 0.0]),
+            ("sine_angle", LARGE_AMPLITUDE, FREQUENCY, 0.0)))
+    Aw = LARGE_AMPLITUDE * 2 * np.pi * FREQUENCY
+    m_w, I_xx = WING["m"], float(inertia.rotational(bodies[1].G)[0, 0])
+    scales = {"linear": 2 * m_w * WING_ARM * Aw, "angular": 2 * (I_xx + m_w * WING_ARM ** 2) * Aw}
+    return Spec(name, bodies, {"dof": 8, "angle_amplitude_rad": LARGE_AMPLITUDE,
+                               "peak_rate_rad_s": Aw}, dt=0.02, scales=scales)
 
 
 def chain_mass_matrix(n: int, span: float, mass: float) -> np.ndarray:
@@ -183,7 +236,7 @@ def flexible(n: int) -> Spec:
 
 
 def catalogue(ns=(1, 2, 4, 8, 16, 32, 64)) -> list[Spec]:
-    return [base_flapping(), base_flapping(-np.pi / 2, "base_flapping_roll")] + \
+    return [base_flapping(), base_flapping(-np.pi / 2, "base_flapping_roll"), large_flapping()] + \
         [flexible(n) for n in ns]
 
 
@@ -195,9 +248,11 @@ def phocp_model(spec: Spec) -> ph.Model:
     root = spec.bodies[0]
     m.parent(root.name, inertia=root.G, pose=root.H0)
     for b in spec.children:
-        if b.prescribed:
-            _, A, f, phi = b.drive
-            drive = ph.Velocity(ph.profiles.sine(amplitude=A, frequency=f, phase=phi))
+        if b.prescribed:   # as a user would write it: the sine of the rate, or of the angle
+            kind, A, f, phi = b.drive
+            drive = ph.Velocity(ph.profiles.sine(amplitude=A, frequency=f, phase=phi,
+                                                 quantity="angle" if kind == "sine_angle"
+                                                 else "rate"))
         else:
             drive = ph.SpringDamper(b.drive[1], b.drive[2])
         m.child(b.name, parent=spec.bodies[b.parent].name,

@@ -10,7 +10,8 @@ hand-written model's ``compile_s``) and turning the samples into energies and mo
 
 - phocp: ``phocp.simulate(system, t_final, dt, rtol, atol=rtol*1e-4, method, compile=True)``:
   the integrators run C compiled from the model (``phocp.compile``, cached on disk; the
-  first call, which compiles, is :meth:`PhocpSim.warm`, reported apart). phocp keeps an
+  first call, which compiles, is :meth:`PhocpSim.warm`, reported apart). Method "default":
+  ``phocp.simulate(system, t_final, dt, rtol)``, everything else as a user gets it. phocp keeps an
   integrator per System and setting, so only a setting's first run builds one.
 - MuJoCo (``mujoco``): RK4 at a fixed timestep. The prescribed joints follow their closed-form
   acceleration through the torque computed in the control callback (called at every RK4
@@ -46,7 +47,7 @@ import phocp as ph
 
 from models import Spec, mujoco_xml, phocp_model, pinocchio_model
 
-T_FINAL, DT = 20.0, 0.01
+T_FINAL = 20.0   # s simulated; the output interval is the spec's dt
 
 
 @dataclass
@@ -63,18 +64,28 @@ class Run:
     P_body: np.ndarray = None     # (N, 6) the root body's own world momentum
     H_body: np.ndarray = None     # (N, 4, 4) root pose
     H_final: dict = field(default_factory=dict)   # every body's pose at the last sample
+    com: np.ndarray = None        # (N, 3) the tree's centre of mass, world
     ok: bool = True
     message: str = ""
     raw: object = None
 
-    def errors(self, peak_kinetic: float, exchanged: float) -> dict:
+    def errors(self, peak_kinetic: float, exchanged: float, fixed: dict | None = None) -> dict:
         """Energy residual / peak kinetic energy, momentum drift / exchanged momentum, and
-        their worst (the benchmark's error)."""
+        their worst (the benchmark's error). ``fixed`` (a spec's ``scales``): the linear
+        momentum's drift over ``fixed["linear"]`` and the angular momentum's about the centre
+        of mass over ``fixed["angular"]`` instead (``exchanged`` unused)."""
         if not self.ok:
             return {"energy": np.inf, "momentum": np.inf, "error": np.inf}
         eb = float(np.max(np.abs(self.E - self.E[0] - self.W)) / peak_kinetic)
-        md = float(np.max(np.abs(self.P - self.P[0])) / exchanged)
-        return {"energy": eb, "momentum": md, "error": max(eb, md)}
+        if fixed is None:
+            md = float(np.max(np.abs(self.P - self.P[0])) / exchanged)
+            return {"energy": eb, "momentum": md, "error": max(eb, md)}
+        p = self.P[:, 3:]
+        L_c = self.P[:, :3] - np.cross(self.com, p)          # about the centre of mass
+        lin = float(np.max(np.abs(p - p[0])) / fixed["linear"])
+        ang = float(np.max(np.abs(L_c - L_c[0])) / fixed["angular"])
+        return {"energy": eb, "momentum": max(lin, ang), "linear": lin, "angular": ang,
+                "error": max(eb, lin, ang)}
 
 
 # ---------------------------------------------------------------------------------------
@@ -95,9 +106,10 @@ class PhocpSim:
         """Build what phocp caches on first use (the explicit form for CVODES) and compile
         the method's dynamics and the output functions to C (unless phocp's disk cache has
         them); seconds."""
+        kw = {} if method == "default" else {"atol": 1e-10, "method": method,
+                                             "compile": self.compiles(method)}
         t0 = time.perf_counter()
-        res = ph.simulate(self.system, 0.02, 0.01, rtol=1e-6, atol=1e-10, method=method,
-                          compile=self.compiles(method))
+        res = ph.simulate(self.system, 0.02, 0.01, rtol=1e-6, **kw)
         res.data  # the outputs are computed (and compiled) when first read: here, not in a run
         return time.perf_counter() - t0
 
@@ -106,19 +118,23 @@ class PhocpSim:
         Jacobian too, only where ``compile_idas``."""
         return method != "idas" or self.compile_idas
 
-    def run(self, rtol: float, method: str = "auto", t_final=T_FINAL, dt=DT) -> Run:
-        setting = {"method": method, "rtol": rtol, "atol": rtol * 1e-4,
-                   "compile": self.compiles(method)}
+    def run(self, rtol: float, method: str = "auto", t_final=T_FINAL, dt=None) -> Run:
+        """That method at atol = rtol*1e-4, compiled as :meth:`compiles` says; or
+        ``method="default"``: what a user gets who gives only rtol (phocp's default atol,
+        method and compile)."""
+        dt = self.spec.dt if dt is None else dt
+        kw = {} if method == "default" else {"atol": rtol * 1e-4, "method": method,
+                                             "compile": self.compiles(method)}
+        setting = {"method": method, "rtol": rtol, **kw}
         t0 = time.perf_counter()
         try:
-            res = ph.simulate(self.system, t_final, dt, rtol=rtol, atol=rtol * 1e-4,
-                              method=method, progress=False, compile=self.compiles(method))
+            res = ph.simulate(self.system, t_final, dt, rtol=rtol, progress=False, **kw)
         except ph.SimulationError as exc:
             wall = time.perf_counter() - t0
             return Run(self.tool, self.spec.name, setting, wall, np.zeros(0), ok=False,
                        message=str(exc).split("(")[0].strip() + f" at t = {exc.t_reached:g}")
         wall = time.perf_counter() - t0
-        setting["method"] = res.meta.get("method", method)
+        setting.update(ran=res.meta["method"], compiled=res.meta["compiled"], atol=res.meta["atol"])
         return Run(self.tool, self.spec.name, setting, wall, res.t, raw=res)
 
     def finish(self, r: Run) -> Run:
@@ -133,6 +149,7 @@ class PhocpSim:
         r.P_body = res.momentum(root, "world")
         r.H_body = res.pose(root)
         r.H_final = {b.name: res.pose(b.name)[-1] for b in self.spec.bodies}
+        r.com = res.centre_of_mass()
         r.raw = None
         return r
 
@@ -160,10 +177,7 @@ class MujocoSim:
         self.Pq = self.qadr[spec.prescribed]
         self.U = self.dof[spec.passive]
         _, self.c = spec.springs() if spec.passive else (None, np.zeros(0))
-        drv = [spec.children[k].drive for k in spec.prescribed]
-        self.A = np.array([d[1] for d in drv])
-        self.w = np.array([2 * np.pi * d[2] for d in drv])
-        self.phi = np.array([d[3] for d in drv])
+        self.A, self.w, self.phi = spec.sines()       # qdot = A sin(w t + phi)
         self.Aw = self.A * self.w
         nP = len(self.P)
         self.Y = np.zeros((1 + nP, m.nv))
@@ -196,8 +210,9 @@ class MujocoSim:
         d.qvel[self.P] = self.A * np.sin(self.phi)      # prescribed rates at t = 0
         return d
 
-    def run(self, timestep: float, t_final=T_FINAL, dt=DT) -> Run:
+    def run(self, timestep: float, t_final=T_FINAL, dt=None) -> Run:
         mj, m = self.mj, self.m
+        dt = self.spec.dt if dt is None else dt
         n_sub = int(round(dt / timestep))
         assert abs(n_sub * timestep - dt) < 1e-12 * dt, "dt must be a multiple of the timestep"
         n = int(round(t_final / dt))
@@ -231,7 +246,7 @@ class MujocoSim:
         d = mj.MjData(m)
         N = len(r.t)
         E, K, P, H = np.empty(N), np.empty(N), np.empty((N, 6)), np.empty((N, 4, 4))
-        Pb, Tb = np.empty((N, 6)), np.empty(6)
+        Pb, Tb, C = np.empty((N, 6)), np.empty(6), np.empty((N, 3))
         root = self.bid[0]
         G = self.spec.bodies[0].G
         for k in range(N):
@@ -242,12 +257,13 @@ class MujocoSim:
             p = m.body_subtreemass[0] * d.subtree_linvel[0]
             P[k, 3:] = p
             P[k, :3] = d.subtree_angmom[0] + np.cross(d.subtree_com[0], p)
+            C[k] = d.subtree_com[0]
             H[k] = np.eye(4)
             H[k, :3, :3] = d.xmat[root].reshape(3, 3)
             H[k, :3, 3] = d.xpos[root]
             mj.mj_objectVelocity(m, d, mj.mjtObj.mjOBJ_XBODY, root, Tb, 1)  # (omega, v) local
             Pb[k] = _world_momentum(H[k], G, Tb)
-        r.E, r.K, r.W, r.P, r.P_body, r.H_body = E, K, A.sum(axis=1), P, Pb, H
+        r.E, r.K, r.W, r.P, r.P_body, r.H_body, r.com = E, K, A.sum(axis=1), P, Pb, H, C
         r.H_final = {}
         for b, i in zip(self.spec.bodies, self.bid):
             Hb = np.eye(4)
@@ -295,10 +311,7 @@ class PinocchioSim:
         self.nv = nv
         self.Pq = 7 + np.array(spec.prescribed, dtype=int)    # revolute: idx_q = idx_v + 1
         self.Uq = 7 + np.array(spec.passive, dtype=int)
-        drv = [spec.children[k].drive for k in spec.prescribed]
-        self.A = np.array([d[1] for d in drv])
-        self.w = np.array([2 * np.pi * d[2] for d in drv])
-        self.phi = np.array([d[3] for d in drv])
+        self.A, self.w, self.phi = spec.sines()       # qdot = A sin(w t + phi)
         self._q, self._v, self._a = np.zeros(self.model.nq), np.zeros(nv), np.zeros(nv)
         self._tauU = np.zeros(len(self.Uv))
         self._dy = np.zeros(13 + 2 * self.nU + 1)
@@ -360,7 +373,8 @@ class PinocchioSim:
         out[-1] = tauP @ vP - np.dot(self.c, vU * vU)
         return out.copy()
 
-    def run(self, rtol: float, t_final=T_FINAL, dt=DT) -> Run:
+    def run(self, rtol: float, t_final=T_FINAL, dt=None) -> Run:
+        dt = self.spec.dt if dt is None else dt
         n = int(round(t_final / dt))
         grid = np.linspace(0, n * dt, n + 1)
         setting = {"method": "DOP853", "rtol": rtol, "atol": rtol * 1e-4}
@@ -379,7 +393,7 @@ class PinocchioSim:
         Y = r.raw
         N = len(r.t)
         E, K, P, H = np.empty(N), np.empty(N), np.empty((N, 6)), np.empty((N, 4, 4))
-        Pb = np.empty((N, 6))
+        Pb, C = np.empty((N, 6)), np.empty((N, 3))
         G = self.spec.bodies[0].G
         for i in range(N):
             q, v, _, _ = self.config(r.t[i], Y[i])
@@ -389,13 +403,14 @@ class PinocchioSim:
             hg = pin.computeCentroidalMomentum(model, data, q, v)
             P[i, 3:] = hg.linear
             P[i, :3] = hg.angular + np.cross(data.com[0], hg.linear)
+            C[i] = data.com[0]
             H[i] = data.oMi[self.jid[0]].homogeneous
             Pb[i] = _world_momentum(H[i], G, np.concatenate([Y[i, 10:13], Y[i, 7:10]]))
         q, v, _, _ = self.config(r.t[-1], Y[-1])
         pin.forwardKinematics(model, data, q, v)
         r.H_final = {b.name: (data.oMi[j] * pin.SE3(Ek)).homogeneous
                      for b, j, Ek in zip(self.spec.bodies, self.jid, self.E)}
-        r.E, r.K, r.W, r.P, r.P_body, r.H_body = E, K, Y[:, -1], P, Pb, H
+        r.E, r.K, r.W, r.P, r.P_body, r.H_body, r.com = E, K, Y[:, -1], P, Pb, H, C
         r.raw = None
         return r
 
@@ -427,7 +442,8 @@ class CasadiSim:
         self._integrators = {}
 
     def run(self, rtol: float, method: str = "adams-functional", t_final=T_FINAL,
-            dt=DT) -> Run:
+            dt=None) -> Run:
+        dt = self.spec.dt if dt is None else dt
         n = int(round(t_final / dt))
         grid = np.linspace(0, n * dt, n + 1)
         setting = {"method": method, "rtol": rtol, "atol": rtol * 1e-4, "codegen": self.codegen}
@@ -450,7 +466,7 @@ class CasadiSim:
             return r
         s = self.model.sample(r.t, r.raw)
         root = self.spec.bodies[0].name
-        r.K, r.W, r.P, r.P_body = s["K"], s["W"], s["P"], s["P_body"]
+        r.K, r.W, r.P, r.P_body, r.com = s["K"], s["W"], s["P"], s["P_body"], s["com"]
         r.E = r.K                       # zero gravity, no springs
         r.H_body = s[f"H:{root}"]
         r.H_final = {b.name: s[f"H:{b.name}"][-1] for b in self.spec.bodies}

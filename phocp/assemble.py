@@ -168,14 +168,27 @@ class System:
         """``Function(t, x, u) -> z`` of the explicit form."""
         return self.explicit()["z_of"]
 
-    def mapped(self, name: str, n: int, compile: bool = False) -> ca.Function:
-        """``outputs``, ``z_of`` or ``residual_jac`` with dense results, mapped over ``n``
-        samples (compiled to C when ``compile``); built once per (name, n, compile)."""
-        key = (name, n, compile)
+    def dense(self, name: str) -> ca.Function:
+        """``outputs``, ``z_of`` or ``residual_jac`` with dense results; built once."""
+        key = ("dense", name)
         if key not in self._cache:
             f = self.z_of() if name == "z_of" else getattr(self, name)
-            f = ca.Function(name, f.sx_in(), [ca.densify(y) for y in f.call(f.sx_in())],
-                            f.name_in(), f.name_out())
+            self._cache[key] = ca.Function(name, f.sx_in(), [ca.densify(y) for y in f.call(f.sx_in())],
+                                           f.name_in(), f.name_out())
+        return self._cache[key]
+
+    def sampled(self) -> list[str]:
+        """The functions :meth:`sample` evaluates (by name, as :meth:`dense` takes them)."""
+        if not self.z_names:
+            return ["outputs"]
+        return ["z_of" if self.z_explicit is not None else "residual_jac", "outputs"]
+
+    def mapped(self, name: str, n: int, compile: bool = False) -> ca.Function:
+        """:meth:`dense` mapped over ``n`` samples (compiled to C when ``compile``); built
+        once per (name, n, compile)."""
+        key = (name, n, compile)
+        if key not in self._cache:
+            f = self.dense(name)
             self._cache[key] = (compiled(f, False) if compile else f).map(n)
         return self._cache[key]
 

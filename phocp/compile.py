@@ -5,6 +5,10 @@ The cache lives in ``$PHOCP_CACHE`` (default ``~/.cache/phocp``); a second run o
 model finds its library there and compiles nothing. Without a compiler (``$CC``, ``cc`` or
 ``gcc`` on the PATH) or when compiling fails, :func:`compiled` says so once and returns the
 function as it was, so everything still runs, only slower.
+
+:func:`is_cached` says whether a function's library is already there, and
+:func:`compile_seconds` what building it is expected to cost: ``simulate(compile="auto")``
+weighs the two against the time the model has spent in CasADi's virtual machine.
 """
 from __future__ import annotations
 
@@ -19,10 +23,14 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["compiled", "cache_dir", "compiler", "evaluate"]
+__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "is_cached", "compile_seconds"]
 
 _WARNED: set = set()
 FLAGS = ("-O2", "-shared", "-fPIC")
+# what gcc -O2 takes per library: a fixed start-up and a share per CasADi instruction
+# (measured on 2 cores: 0.3 s for a flapping model's 873-instruction dynamics, 0.7 s for its
+# 1100-instruction outputs with their mapped wrapper)
+COMPILE_START_S, COMPILE_PER_INSTRUCTION_S = 0.25, 2e-4
 
 
 def cache_dir() -> Path:
@@ -57,10 +65,8 @@ def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -
         _note("no C compiler found ($CC, cc, gcc): running CasADi's virtual machine instead")
         return f
     derivatives = derivatives and not stand_in
-    key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
-                         .encode()).hexdigest()[:20]
-    name = f"{f.name()}_{key}"
-    lib = cache_dir() / f"{name}.so"
+    lib = _library(f, derivatives)
+    name = lib.stem
     if not lib.exists():
         lib.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
@@ -78,6 +84,24 @@ def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -
                 return f
             os.replace(out, lib)
     return ca.external(f.name(), str(lib), {"enable_fd": True} if stand_in else {})
+
+
+def _library(f: ca.Function, derivatives: bool) -> Path:
+    """Where ``f``'s library is (or will be) cached: named by a hash of the function, the
+    derivatives asked for, CasADi's version and the compiler flags."""
+    key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
+                         .encode()).hexdigest()[:20]
+    return cache_dir() / f"{f.name()}_{key}.so"
+
+
+def is_cached(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> bool:
+    """Whether :func:`compiled` (same arguments) would find ``f``'s library on disk."""
+    return _library(f, derivatives and not stand_in).exists()
+
+
+def compile_seconds(f: ca.Function) -> float:
+    """What compiling ``f`` (alone) is expected to take, from its size (``COMPILE_*``)."""
+    return COMPILE_START_S + COMPILE_PER_INSTRUCTION_S * f.n_instructions()
 
 
 def evaluate(f: ca.Function, *args) -> list[np.ndarray]:

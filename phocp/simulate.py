@@ -20,9 +20,17 @@ model is stiff (a fast mode at the start, see :data:`STIFF_RATE`), and IDAS othe
 The horizon is integrated in segments by one integrator whose time is shifted by a
 parameter; each segment starts from consistent algebraic values (one linear solve), and
 what the finished segments computed is kept if a later one fails or the user interrupts
-the run. The integrators (and the compiled functions, with ``compile=True``) are kept in
-the :class:`System`, so the next run of the same model with the same settings builds
-nothing; the outputs are computed when the result is first read.
+the run. The integrators (and the compiled functions) are kept in the :class:`System`, so
+the next run of the same model with the same settings builds nothing; the outputs are
+computed when the result is first read.
+
+``compile="auto"`` (the default) runs C compiled from the model (:mod:`phocp.compile`)
+when a C compiler is found and either every library the run needs is already in the disk
+cache, or this System's runs have already spent in CasADi's virtual machine as long as
+compiling the missing ones is expected to take (:func:`phocp.compile.compile_seconds`):
+so a model run once, briefly, never waits for the compiler, and one run for long or often
+pays for it at most twice over. Without a compiler it says so once and runs the virtual
+machine. ``compile=True``/``False`` force either.
 """
 from __future__ import annotations
 
@@ -35,7 +43,7 @@ import numpy as np
 
 from . import __version__
 from .assemble import System, assemble
-from .compile import compiled, evaluate
+from .compile import _note, compile_seconds, compiled, compiler, evaluate, is_cached
 from .model import Model
 from .result import Result
 
@@ -69,6 +77,7 @@ def _positive(name: str, value) -> float:
 METHODS = ("auto", "idas", "cvodes", "cvodes-bdf")
 
 
+ATOL_DEFAULT, ATOL_PER_RTOL = 1e-10, 1e-2   # atol when not given: min(1e-10, rtol / 100)
 STIFF_RATE = 500.0  # 1/s: eigenvalue magnitude above which "auto" takes BDF over Adams
 
 
@@ -132,18 +141,49 @@ def _shifted_integrator(system: System, method: str, grid: np.ndarray, opts: dic
     the next run when ``cache`` (the inputs are the model's own)."""
     key = ("integrator", method, len(grid), float(grid[-1]), tuple(sorted(opts.items())), compile)
     return _cached(system, key, cache, lambda: _build_integrator(system, method, grid, opts, u_of,
-                                                                 compile))
+                                                                 compile, cache))
 
 
-def _build_integrator(system, method, grid, opts, u_of, compile) -> ca.Function:
-    offset, tau = ca.SX.sym("t_offset"), ca.SX.sym("tau")
-    d = system.dae if method == "idas" else system.explicit()
-    exprs = [d["ode"], d["alg"]] if method == "idas" else [d["ode"]]
-    exprs = ca.substitute(exprs, [d["t"], d["u"]], [tau + offset, u_of(tau + offset)])
-    z = d["z"] if method == "idas" else ca.SX(0, 1)
-    alg = exprs[1] if method == "idas" else ca.SX(0, 1)
-    dae = ca.Function("dynamics", [tau, d["x"], z, offset, ca.SX(0, 1)],
-                      [exprs[0], alg, ca.SX(0, 1), ca.SX(0, 1)], ca.dyn_in(), ca.dyn_out())
+def _dynamics(system: System, method: str, u_of: ca.Function, cache: bool) -> ca.Function:
+    """The integrator's right-hand side (the DAE for IDAS, the explicit ODE otherwise) with
+    time shifted by the parameter ``t_offset``; kept when ``cache``."""
+    def build():
+        offset, tau = ca.SX.sym("t_offset"), ca.SX.sym("tau")
+        d = system.dae if method == "idas" else system.explicit()
+        exprs = [d["ode"], d["alg"]] if method == "idas" else [d["ode"]]
+        exprs = ca.substitute(exprs, [d["t"], d["u"]], [tau + offset, u_of(tau + offset)])
+        z = d["z"] if method == "idas" else ca.SX(0, 1)
+        alg = exprs[1] if method == "idas" else ca.SX(0, 1)
+        return ca.Function("dynamics", [tau, d["x"], z, offset, ca.SX(0, 1)],
+                           [exprs[0], alg, ca.SX(0, 1), ca.SX(0, 1)], ca.dyn_in(), ca.dyn_out())
+    return _cached(system, ("dynamics", method), cache, build)
+
+
+VM_SECONDS = ("vm_seconds",)   # System._cache key: integration time spent uncompiled
+
+
+def _compile_choice(system: System, compile, method: str, u_of: ca.Function, cache: bool) -> bool:
+    """Whether this run uses compiled C (``compile="auto"``: the module docstring's rule)."""
+    if compile != "auto":
+        return bool(compile)
+    if compiler() is None:
+        _note("no C compiler found ($CC, cc, gcc): compile='auto' runs CasADi's virtual machine "
+              "(install a C compiler for compiled code)")
+        return False
+    if not cache:   # the user's own input signals: a new function each run, never cached
+        return False
+
+    def missing() -> float:   # seconds to compile what the disk cache lacks (0: nothing)
+        # (function, with derivatives): as _build_integrator and System.mapped compile them
+        needed = [(_dynamics(system, method, u_of, cache), method != "cvodes")] + \
+            [(system.dense(name), False) for name in system.sampled()]
+        return sum(compile_seconds(f) for f, derivatives in needed if not is_cached(f, derivatives))
+    cost = _cached(system, ("compile_cost", method), True, missing)
+    return system._cache.get(VM_SECONDS, 0.0) >= cost
+
+
+def _build_integrator(system, method, grid, opts, u_of, compile, cache=False) -> ca.Function:
+    dae = _dynamics(system, method, u_of, cache)
     if compile:
         dae = compiled(dae, stand_in=method == "cvodes")
     if method == "idas":
@@ -157,13 +197,16 @@ def _build_integrator(system, method, grid, opts, u_of, compile) -> ca.Function:
     return ca.integrator(method.replace("-", "_"), method.split("-")[0], dae, 0.0, grid, opts)
 
 
-def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol: float = 1e-10,
+def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol: float | None = None,
              method: str = "auto", max_steps: int = 100000, segment: float = 100.0,
-             progress: bool | None = None, x0=None, inputs=None, compile: bool = False) -> Result:
+             progress: bool | None = None, x0=None, inputs=None,
+             compile: bool | str = "auto") -> Result:
     """Integrate ``system`` (a :class:`System`, or a :class:`Model` to assemble) from t = 0 to
     ``t_final`` and sample the outputs every ``dt`` (the last sample falls on ``t_final``).
 
-    ``rtol``/``atol``: the integrator's tolerances. ``method``: "auto", "idas", "cvodes" or
+    ``rtol``/``atol``: the integrator's tolerances; ``atol`` defaults to ``min(1e-10,
+    rtol/100)``, so that a tighter rtol is not capped by a fixed atol on small states
+    (:data:`ATOL_PER_RTOL`). ``method``: "auto", "idas", "cvodes" or
     "cvodes-bdf" (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
     seconds of model time integrated between saves of what is done (restarts cost a little
     accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
@@ -172,7 +215,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     ``inputs``: ``{joint: fn(t)}`` (a list of functions for a multi-DOF joint), the signals
     of :class:`phocp.Input` drives. ``compile``: integrate and sample with C compiled from
     the model's functions (:mod:`phocp.compile`; cached on disk, so only the first run of a
-    model pays for the compiler).
+    model pays for the compiler): True, False, or "auto" (the module docstring says when).
 
     Raises :class:`SimulationError` (the result so far in ``.result``) when the integrator
     fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
@@ -182,7 +225,10 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if not isinstance(system, System):
         raise TypeError(f"simulate: expected a phocp Model or System, got {type(system).__name__}")
     t_final, dt = _positive("t_final", t_final), _positive("dt", dt)
-    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
+    rtol = _positive("rtol", rtol)
+    atol = min(ATOL_DEFAULT, ATOL_PER_RTOL * rtol) if atol is None else _positive("atol", atol)
+    if not (isinstance(compile, bool) or compile == "auto"):
+        raise ValueError(f"simulate: compile must be True, False or 'auto', got {compile!r}")
     segment = _positive("segment", segment)
     if dt > t_final:
         raise ValueError(f"simulate: dt = {dt:g} is longer than t_final = {t_final:g}")
@@ -203,8 +249,10 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     if method == "auto":
         method = _cached(system, ("auto", x.tobytes()), cache,
                          lambda: _auto_method(system, x, np.array(u_of(0.0)).reshape(-1)))
+    requested, compile = compile, _compile_choice(system, compile, method, u_of, cache)
     xs = [x[None, :]]
-    meta = {"model": system.name, "phocp_version": __version__, "method": method, "compiled": compile,
+    meta = {"model": system.name, "phocp_version": __version__, "method": method,
+            "compile": requested, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
             "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
             "model_description": _cached(system, ("describe",), True, system.model.describe)}
@@ -237,6 +285,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
         res = _collect(system, grid[:k + 1], xs, u_of, meta, start, f"interrupted at t = {grid[k]:g}",
                        compile)
         raise SimulationInterrupted(res) from None
+    if cache and not compile:   # what compile="auto" weighs against the compiler's time
+        system._cache[VM_SECONDS] = system._cache.get(VM_SECONDS, 0.0) + time.perf_counter() - start
     status = "complete" if error is None else f"failed at t = {grid[k]:g}"
     res = _collect(system, grid[:k + 1], xs, u_of, meta, start, status, compile)
     if error is not None:
