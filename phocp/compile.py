@@ -99,9 +99,11 @@ def is_cached(f: ca.Function, derivatives: bool = True, stand_in: bool = False) 
     return _library(f, derivatives and not stand_in).exists()
 
 
-def compile_seconds(f: ca.Function) -> float:
-    """What compiling ``f`` (alone) is expected to take, from its size (``COMPILE_*``)."""
-    return COMPILE_START_S + COMPILE_PER_INSTRUCTION_S * f.n_instructions()
+def compile_seconds(f: ca.Function, derivatives: bool = False) -> float:
+    """What compiling ``f`` is expected to take, from its size (``COMPILE_*``); with its
+    Jacobian (``derivatives``) up to one more copy per input entry, as a dense one costs."""
+    copies = 1 + (sum(f.nnz_in(i) for i in range(f.n_in())) if derivatives else 0)
+    return COMPILE_START_S + COMPILE_PER_INSTRUCTION_S * f.n_instructions() * copies
 
 
 def evaluate(f: ca.Function, *args) -> list[np.ndarray]:

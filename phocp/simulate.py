@@ -27,7 +27,8 @@ computed when the result is first read.
 ``compile="auto"`` (the default) runs C compiled from the model (:mod:`phocp.compile`)
 when a C compiler is found and either every library the run needs is already in the disk
 cache, or this System's runs have already spent in CasADi's virtual machine as long as
-compiling the missing ones is expected to take (:func:`phocp.compile.compile_seconds`):
+compiling the missing ones is expected to take (:func:`phocp.compile.compile_seconds`; a
+Jacobian, which IDAS and BDF need compiled too, counts as many copies as it has columns):
 so a model run once, briefly, never waits for the compiler, and one run for long or often
 pays for it at most twice over. Without a compiler it says so once and runs the virtual
 machine. ``compile=True``/``False`` force either.
@@ -177,7 +178,8 @@ def _compile_choice(system: System, compile, method: str, u_of: ca.Function, cac
         # (function, with derivatives): as _build_integrator and System.mapped compile them
         needed = [(_dynamics(system, method, u_of, cache), method != "cvodes")] + \
             [(system.dense(name), False) for name in system.sampled()]
-        return sum(compile_seconds(f) for f, derivatives in needed if not is_cached(f, derivatives))
+        return sum(compile_seconds(f, derivatives) for f, derivatives in needed
+                   if not is_cached(f, derivatives))
     cost = _cached(system, ("compile_cost", method), True, missing)
     return system._cache.get(VM_SECONDS, 0.0) >= cost
 

@@ -40,7 +40,7 @@ def test_auto_compiles_once_the_virtual_machine_has_spent_the_compile_time(tmp_p
     assert vm.meta["compile"] == "auto" and vm.meta["compiled"] is False
     assert libraries(tmp_path) == []
 
-    monkeypatch.setattr(sim_module, "compile_seconds", lambda f: 1e-9)
+    monkeypatch.setattr(sim_module, "compile_seconds", lambda f, derivatives=False: 1e-9)
     sys_b = ph.assemble(flapper())
     assert ph.simulate(sys_b, 0.5, 0.01, rtol=1e-10).meta["compiled"] is False  # nothing spent yet
     c = ph.simulate(sys_b, 0.5, 0.01, rtol=1e-10)
