@@ -652,6 +652,8 @@ def plots(results: list[dict], args, out: Path) -> None:
     fig.savefig(out / "accuracy_vs_time.png", dpi=120)
     plt.close(fig)
 
+    if not flex:    # no flexible wing run: no time-vs-N plot
+        return
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     for tool in TOOLS:
         for target, ls in zip(args.targets, ("-", "--")):
@@ -776,7 +778,7 @@ def main(argv=None) -> dict:
     (out / "table.md").write_text(tab)
     plots(results, args, out)
     log("\n" + tab)
-    log(f"wrote {out}/summary.json, table.md, accuracy_vs_time.png, time_vs_n.png "
+    log(f"wrote {out}/summary.json, table.md and the plots "
         f"in {time.perf_counter() - t_start:.0f} s")
     return summary
 

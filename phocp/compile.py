@@ -6,7 +6,7 @@ model finds its library there and compiles nothing. Without a compiler (``$CC``,
 ``gcc`` on the PATH) or when compiling fails, :func:`compiled` says so once and returns the
 function as it was, so everything still runs, only slower.
 
-:func:`is_cached` says whether a function's library is already there, and
+:func:`library_path` says where a function's library is kept (:func:`is_cached`: whether it is), and
 :func:`compile_seconds` what building it is expected to cost: ``simulate(compile="auto")``
 weighs the two against the time the model has spent in CasADi's virtual machine.
 """
@@ -23,7 +23,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "is_cached", "compile_seconds"]
+__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "is_cached", "library_path",
+           "compile_seconds"]
 
 _WARNED: set = set()
 FLAGS = ("-O2", "-shared", "-fPIC")
@@ -64,8 +65,8 @@ def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -
     if cc is None:
         _note("no C compiler found ($CC, cc, gcc): running CasADi's virtual machine instead")
         return f
+    lib = library_path(f, derivatives, stand_in)
     derivatives = derivatives and not stand_in
-    lib = _library(f, derivatives)
     name = lib.stem
     if not lib.exists():
         lib.parent.mkdir(parents=True, exist_ok=True)
@@ -86,9 +87,10 @@ def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -
     return ca.external(f.name(), str(lib), {"enable_fd": True} if stand_in else {})
 
 
-def _library(f: ca.Function, derivatives: bool) -> Path:
-    """Where ``f``'s library is (or will be) cached: named by a hash of the function, the
-    derivatives asked for, CasADi's version and the compiler flags."""
+def library_path(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> Path:
+    """Where :func:`compiled` (same arguments) keeps ``f``'s library: named by a hash of the
+    function, the derivatives compiled with it, CasADi's version and the compiler flags."""
+    derivatives = derivatives and not stand_in
     key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
                          .encode()).hexdigest()[:20]
     return cache_dir() / f"{f.name()}_{key}.so"
@@ -96,7 +98,7 @@ def _library(f: ca.Function, derivatives: bool) -> Path:
 
 def is_cached(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> bool:
     """Whether :func:`compiled` (same arguments) would find ``f``'s library on disk."""
-    return _library(f, derivatives and not stand_in).exists()
+    return library_path(f, derivatives, stand_in).exists()
 
 
 def compile_seconds(f: ca.Function, derivatives: bool = False) -> float:

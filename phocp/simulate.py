@@ -44,7 +44,7 @@ import numpy as np
 
 from . import __version__
 from .assemble import System, assemble
-from .compile import _note, compile_seconds, compiled, compiler, evaluate, is_cached
+from .compile import _note, compile_seconds, compiled, compiler, evaluate, library_path
 from .model import Model
 from .result import Result
 
@@ -174,14 +174,16 @@ def _compile_choice(system: System, compile, method: str, u_of: ca.Function, cac
     if not cache:   # the user's own input signals: a new function each run, never cached
         return False
 
-    def missing() -> float:   # seconds to compile what the disk cache lacks (0: nothing)
+    def libraries() -> list:   # (where each library the run needs is cached, its compile time)
         # (function, with derivatives): as _build_integrator and System.mapped compile them
         needed = [(_dynamics(system, method, u_of, cache), method != "cvodes")] + \
             [(system.dense(name), False) for name in system.sampled()]
-        return sum(compile_seconds(f, derivatives) for f, derivatives in needed
-                   if not is_cached(f, derivatives))
-    cost = _cached(system, ("compile_cost", method), True, missing)
-    return system._cache.get(VM_SECONDS, 0.0) >= cost
+        return [(library_path(f, derivatives), compile_seconds(f, derivatives))
+                for f, derivatives in needed]
+    # hashed once per System and method; whether each library exists is asked every run
+    missing = sum(s for path, s in _cached(system, ("libraries", method), True, libraries)
+                  if not path.exists())
+    return system._cache.get(VM_SECONDS, 0.0) >= missing
 
 
 def _build_integrator(system, method, grid, opts, u_of, compile, cache=False) -> ca.Function:

@@ -28,8 +28,8 @@ def libraries(path):
 
 def test_auto_compiles_once_the_virtual_machine_has_spent_the_compile_time(tmp_path, monkeypatch):
     """A first short run stays in the virtual machine (nothing cached, nothing spent); once the
-    System has spent the compile time there (here made tiny), the next run compiles; a new
-    System of the same model finds the libraries cached and runs them with no VM time. The
+    System has spent the compile time there (here made tiny), the next run compiles; the
+    first System, and a new one, then find the libraries cached and run them with no VM time. The
     compiled run is the same integration: states equal the virtual machine's to round-off
     (measured: bit for bit)."""
     if pc.compiler() is None:
@@ -51,6 +51,7 @@ def test_auto_compiles_once_the_virtual_machine_has_spent_the_compile_time(tmp_p
 
     monkeypatch.undo()
     monkeypatch.setenv("PHOCP_CACHE", str(tmp_path))
+    assert ph.simulate(sys_a, 0.5, 0.01, rtol=1e-10).meta["compiled"] is True  # found since
     cached = ph.simulate(ph.assemble(flapper()), 0.5, 0.01, rtol=1e-10)
     assert cached.meta["compiled"] is True
     cached.data
