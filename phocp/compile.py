@@ -5,6 +5,10 @@ The cache lives in ``$PHOCP_CACHE`` (default ``~/.cache/phocp``); a second run o
 model finds its library there and compiles nothing. Without a compiler (``$CC``, ``cc`` or
 ``gcc`` on the PATH) or when compiling fails, :func:`compiled` says so once and returns the
 function as it was, so everything still runs, only slower.
+
+:func:`library_path` says where a function's library is kept (:func:`is_cached`: whether it is), and
+:func:`compile_seconds` what building it is expected to cost: ``simulate(compile="auto")``
+weighs the two against the time the model has spent in CasADi's virtual machine.
 """
 from __future__ import annotations
 
@@ -19,10 +23,15 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["compiled", "cache_dir", "compiler", "evaluate"]
+__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "is_cached", "library_path",
+           "compile_seconds"]
 
 _WARNED: set = set()
 FLAGS = ("-O2", "-shared", "-fPIC")
+# what gcc -O2 takes per library: a fixed start-up and a share per CasADi instruction
+# (measured on 2 cores: 0.3 s for a flapping model's 873-instruction dynamics, 0.7 s for its
+# 1100-instruction outputs with their mapped wrapper)
+COMPILE_START_S, COMPILE_PER_INSTRUCTION_S = 0.25, 2e-4
 
 
 def cache_dir() -> Path:
@@ -56,11 +65,9 @@ def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -
     if cc is None:
         _note("no C compiler found ($CC, cc, gcc): running CasADi's virtual machine instead")
         return f
+    lib = library_path(f, derivatives, stand_in)
     derivatives = derivatives and not stand_in
-    key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
-                         .encode()).hexdigest()[:20]
-    name = f"{f.name()}_{key}"
-    lib = cache_dir() / f"{name}.so"
+    name = lib.stem
     if not lib.exists():
         lib.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
@@ -78,6 +85,27 @@ def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -
                 return f
             os.replace(out, lib)
     return ca.external(f.name(), str(lib), {"enable_fd": True} if stand_in else {})
+
+
+def library_path(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> Path:
+    """Where :func:`compiled` (same arguments) keeps ``f``'s library: named by a hash of the
+    function, the derivatives compiled with it, CasADi's version and the compiler flags."""
+    derivatives = derivatives and not stand_in
+    key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
+                         .encode()).hexdigest()[:20]
+    return cache_dir() / f"{f.name()}_{key}.so"
+
+
+def is_cached(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> bool:
+    """Whether :func:`compiled` (same arguments) would find ``f``'s library on disk."""
+    return library_path(f, derivatives, stand_in).exists()
+
+
+def compile_seconds(f: ca.Function, derivatives: bool = False) -> float:
+    """What compiling ``f`` is expected to take, from its size (``COMPILE_*``); with its
+    Jacobian (``derivatives``) up to one more copy per input entry, as a dense one costs."""
+    copies = 1 + (sum(f.nnz_in(i) for i in range(f.n_in())) if derivatives else 0)
+    return COMPILE_START_S + COMPILE_PER_INSTRUCTION_S * f.n_instructions() * copies
 
 
 def evaluate(f: ca.Function, *args) -> list[np.ndarray]:

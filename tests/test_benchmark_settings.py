@@ -1,16 +1,19 @@
 """The README's speed table is only worth its errors: each phocp setting committed in
-results/benchmarks/summary.json, re-run with today's code, still reaches the error target it
-was chosen for.
+results/benchmarks/summary.json (the base_flapping models and the flexible wings) and in
+results/benchmarks/large_flapping/summary.json (the hard variant), re-run with today's
+code, still reaches the error target it was chosen for.
 
 The benchmark's error is the worse of the energy balance over the peak kinetic energy and
 the momentum drift over the exchanged momentum (benchmarks/runners.py, ``Run.errors``),
-with the committed scales. The re-run is uncompiled (the same CasADi functions evaluated by
-its virtual machine rather than as generated C, so no compiler is needed): the same
-integrator on the same equations, whose round-off differs from the C's by ulps, and whose
-error therefore agrees with the committed one to far better than the factor of 2 allowed.
+with the committed scales (large_flapping: its fixed momentum scales, models.py). The
+re-run is uncompiled (the "default" setting too, as compile="auto" would decide on a
+fresh machine): the same CasADi functions evaluated by its virtual machine rather than as
+generated C, so no compiler is needed; the same integrator on the same equations, whose
+round-off differs from the C's by ulps, and whose error therefore agrees with the
+committed one to far better than the factor of 2 allowed.
 
-The base_flapping rows are re-run over the table's whole 20 s. The flexible-wing rows,
-whose chains of N links are slower to evaluate uncompiled, over 16/N s (16 s for one link,
+The rigid rows are re-run over the table's whole horizon. The flexible-wing rows, whose
+chains of N links are slower to evaluate uncompiled, over 16/N s (16 s for one link,
 0.5 s for 32: about the same work for each, 1 to 3 s): the error is a running maximum, so
 over a shorter horizon it can only be smaller than the committed one; the check is that it
 is not larger (by the factor of 2 for round-off) and within the target, which a setting
@@ -29,9 +32,10 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 import models  # noqa: E402  (benchmarks/, not a package)
 import runners  # noqa: E402
 
-SUMMARY = json.loads((ROOT / "results" / "benchmarks" / "summary.json").read_text())
-CASES = [(r["model"], r["error_target"]) for r in SUMMARY["rows"] if r["tool"] == "phocp" and r["reached"]]
-FLEX = [m for m in SUMMARY["models"] if m.startswith("flex_")]
+BENCH = ROOT / "results" / "benchmarks"
+SUMMARIES = {f: json.loads((BENCH / f).read_text()) for f in ("summary.json", "large_flapping/summary.json")}
+CASES = [(f, r["model"], r["error_target"]) for f, S in SUMMARIES.items() for r in S["rows"]
+         if r["tool"] == "phocp" and r["reached"]]
 SLOW_LINKS = 32   # chains of this many links or more: the whole horizon, under the slow marker
 
 
@@ -40,9 +44,13 @@ def _links(model):
 
 
 def test_every_phocp_row_is_checked():
-    """Every model of the table, each at every target, and phocp reached each target."""
-    assert {"base_flapping", "base_flapping_roll"} <= set(SUMMARY["models"]) and len(FLEX) >= 6
-    assert sorted(CASES) == sorted((m, t) for m in SUMMARY["models"] for t in SUMMARY["targets"])
+    """Every model of each table at every target, and phocp reached each target."""
+    for f, S in SUMMARIES.items():
+        assert sorted((m, t) for g, m, t in CASES if g == f) == \
+            sorted((m, t) for m in S["models"] for t in S["targets"]), f
+    assert {"base_flapping", "base_flapping_roll"} <= set(SUMMARIES["summary.json"]["models"])
+    assert len([m for m in SUMMARIES["summary.json"]["models"] if m.startswith("flex_")]) >= 6
+    assert "large_flapping" in SUMMARIES["large_flapping/summary.json"]["models"]
 
 
 def _spec(model):
@@ -64,19 +72,22 @@ def sims():
     return get
 
 
-@pytest.mark.parametrize("model, target", [pytest.param(*c, marks=pytest.mark.slow) if _links(c[0]) >= SLOW_LINKS
-                                            else c for c in CASES])
-def test_committed_setting_still_reaches_its_error(model, target, sims):
-    row = next(r for r in SUMMARY["rows"] if (r["tool"], r["model"], r["error_target"]) == ("phocp", model, target))
-    sim = sims(model)
-    setting = row["setting"]
-    assert setting["atol"] == pytest.approx(setting["rtol"] * 1e-4, rel=1e-12)  # what PhocpSim.run uses
+@pytest.mark.parametrize("summary, model, target", [pytest.param(*c, marks=pytest.mark.slow)
+                                                     if _links(c[1]) >= SLOW_LINKS else c for c in CASES])
+def test_committed_setting_still_reaches_its_error(summary, model, target, sims):
+    S = SUMMARIES[summary]
+    row = next(r for r in S["rows"] if (r["tool"], r["model"], r["error_target"]) == ("phocp", model, target))
+    sim, setting = sims(model), row["setting"]
+    if setting["method"] != "default":   # what PhocpSim.run passes; "default" passes rtol only
+        assert setting["atol"] == pytest.approx(setting["rtol"] * 1e-4, rel=1e-12)
     short = 0 < _links(model) < SLOW_LINKS
-    t_final = 16.0 / _links(model) if short else SUMMARY["t_final"]
-    r = sim.finish(sim.run(setting["rtol"], setting["method"], t_final, SUMMARY["dt"]))
+    t_final = 16.0 / _links(model) if short else S["t_final"]
+    dt = S["dt"][model] if isinstance(S["dt"], dict) else S["dt"]
+    r = sim.finish(sim.run(setting["rtol"], setting["method"], t_final, dt))
     assert r.ok, r.message
-    scales = SUMMARY["models"][model]["scales"]
-    err = r.errors(scales["peak_kinetic_J"], scales["exchanged_momentum"])["error"]
+    assert r.setting["atol"] == pytest.approx(setting["atol"], rel=1e-12)
+    scales = S["models"][model]["scales"]
+    err = r.errors(scales["peak_kinetic_J"], scales["exchanged_momentum"], sim.spec.scales)["error"]
     assert err <= target, f"{model} at {setting}: error {err:.3g} over the target {target:g}"
     low = 0.0 if short else row["error_reached"] / 2  # over a shorter horizon: not more
     assert low <= err <= 2 * row["error_reached"], (err, row["error_reached"])
