@@ -21,7 +21,10 @@ Models (see :func:`catalogue`):
   clamped chain's mass matrix at rest, w0 = 2 pi 4 Hz, zeta = 0.1) give each joint the
   local frequency w0 with its neighbours free: every natural frequency of the clamped
   chain stays below 7.3 Hz for every N (under 4x the 2 Hz flapping), so the chain is not
-  stiff; its lowest modes get softer as N grows (:func:`chain_frequencies`).
+  stiff; its lowest modes get softer as N grows, like 1/N^2 (:func:`chain_frequencies`:
+  0.016 Hz at N = 16, 0.001 Hz at N = 64), so each N is a limper wing, not a finer one.
+- ``beam_N`` (:func:`beam`, in ``flex_scaling.py`` only): the same chain as a lumped
+  cantilever beam, whose modes converge as N grows and whose highest grows like N^2 (stiff).
 
 Builders: :func:`phocp_model`, :func:`pinocchio_model` (free flyer and
 ``JointModelRevoluteUnaligned``, the construction of ``tests/test_pinocchio.py``) and
@@ -180,6 +183,26 @@ def flexible(n: int) -> Spec:
     return Spec(f"flex_{n}", bodies, {"N": n, "dof": 6 + 2 * (n + 1),
                                       "chain_freq_hz": [float(f.min()), float(f.max())],
                                       "k_range": [float(k.min()), float(k.max())]})
+
+
+def beam(n: int, f1: float = F_LOCAL, zeta: float = ZETA) -> Spec:
+    """``flexible(n)`` with the passive joints of a lumped cantilever beam instead: every
+    joint ``k = EI / h`` (h the section's span), EI set so that the continuous beam's first
+    bending frequency is ``f1`` (Euler-Bernoulli, clamped-free: ``w1 = (beta_1 L)^2
+    sqrt(EI / (mu L^4))``, beta_1 L = 1.87510), and stiffness-proportional damping
+    ``c = 2 zeta / w1 k``. As N grows the low modes converge to the beam's and the highest
+    grows like N^2: a stiff chain, the case for BDF and its Newton systems (``flexible``
+    keeps every mode below 7.3 Hz)."""
+    spec = flexible(n)
+    span = WING["span"] - ROOT_SPAN
+    mu = WING["m"] / WING["span"]
+    w1 = 2 * np.pi * f1
+    EI = (w1 / 1.87510407 ** 2) ** 2 * mu * span ** 4
+    k = EI / (span / n)
+    for b in spec.children:
+        if not b.prescribed:
+            b.drive = ("spring", k, 2 * zeta / w1 * k)
+    return Spec(f"beam_{n}", spec.bodies, {"N": n, "dof": spec.info["dof"], "EI": EI, "k": k})
 
 
 def catalogue(ns=(1, 2, 4, 8, 16, 32, 64)) -> list[Spec]:

@@ -1,0 +1,201 @@
+"""Flexible wings: time at a fixed error for N = 16, 32, 64 sections per side, the ratio per
+doubling of N, and where the time goes.
+
+Two families (``models.py``), both simulated with the defaults a user gets
+(``phocp.simulate``, method "auto"):
+
+- ``flex_N``, compare.py's: every mode of the chain below 7.3 Hz, the lowest ones softening
+  like 1/N^2, so each N is a limper wing. Not stiff: "auto" takes CVODES Adams with its
+  fixed-point corrector, which solves no Newton system;
+- ``beam_N``: the chain as a lumped cantilever beam (``models.beam``), whose modes converge
+  as N grows while the highest grows like N^2: stiff, "auto" takes CVODES BDF with Newton.
+
+For each family and N: the loosest rtol on compare.py's grid (10^(-k/2), atol = rtol 1e-4)
+whose error is under ``--target`` (compare.py's error: the energy balance over the peak
+kinetic energy and the total momentum's drift over the momentum the body exchanges, both
+scales from the run itself), found by walking from the previous N's answer; then the median
+wall time of ``--repeat`` runs at that setting, interleaved over N. One more call of the
+integrator the run used gives its counters (steps, right-hand sides, Newton iterations,
+linear-solver set-ups), and the right-hand side (and, for BDF, the dense Jacobian of the
+explicit form and its factorisation) are timed alone. A doubling's ratio is
+time(2N) / time(N); its factors are the ratios of the steps and of the time per step.
+
+    python benchmarks/flex_scaling.py [--t-final 5] [--repeat 3] [--out results/benchmarks/flex_scaling.json]
+"""
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import models  # noqa: E402
+import runners  # noqa: E402
+
+import phocp as ph  # noqa: E402
+
+RTOLS = [10.0 ** (-k / 2) for k in range(10, 27)]   # 1e-5 ... 1e-13
+FAMILIES = {"flex": models.flexible, "beam": models.beam}
+
+
+def run(sim: runners.PhocpSim, rtol: float, t_final: float, dt: float) -> runners.Run:
+    """One ``phocp.simulate`` with its defaults (method "auto", not compiled) at ``rtol``."""
+    setting = {"rtol": rtol, "atol": rtol * 1e-4}
+    t0 = time.perf_counter()
+    try:
+        res = ph.simulate(sim.system, t_final, dt, rtol=rtol, atol=rtol * 1e-4, progress=False)
+    except ph.SimulationError as exc:
+        return runners.Run("phocp", sim.spec.name, setting, time.perf_counter() - t0,
+                           np.zeros(0), ok=False, message=str(exc)[:200])
+    wall = time.perf_counter() - t0
+    return runners.Run("phocp", sim.spec.name, dict(setting, method=res.meta["method"]), wall,
+                       res.t, raw=res)
+
+
+def error(sim: runners.PhocpSim, run: runners.Run) -> float:
+    if not run.ok:
+        return np.inf
+    run = sim.finish(run)
+    return run.errors(float(np.max(run.K)), float(np.max(np.abs(run.P_body))))["error"]
+
+
+def loosest(sim, target: float, start: int, t_final: float, dt: float) -> tuple[int, dict]:
+    """Index into RTOLS of the loosest rtol whose error is under ``target``, walking from
+    ``start``; and the errors seen."""
+    seen = {}
+
+    def ok(i):
+        if i not in seen:
+            seen[i] = error(sim, run(sim, RTOLS[i], t_final, dt))
+        return seen[i] <= target
+    i = start
+    if ok(i):
+        while i > 0 and ok(i - 1):
+            i -= 1
+    else:
+        while i + 1 < len(RTOLS) and not ok(i + 1):
+            i += 1
+        i = min(i + 1, len(RTOLS) - 1)
+    return i, {f"{RTOLS[k]:.1e}": v for k, v in sorted(seen.items())}
+
+
+def _median_time(fn, *args, repeat: int = 50) -> float:
+    fn(*args)
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn(*args)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def counters(sim, method: str, rtol: float, t_final: float, dt: float) -> dict:
+    """The integrator the last run at ``rtol`` used (kept in the system), called once more
+    for its counters; and the cost of one right-hand side (and Jacobian) of the explicit form."""
+    s = sim.system
+    n = int(round(t_final / dt)) + 1
+    F = next(f for k, f in s._cache.items() if k[0] == "integrator" and k[1] == method
+             and k[2] == n and dict(k[4]).get("reltol") == rtol)
+    t0 = time.perf_counter()
+    F(x0=s.x0, p=0.0)
+    call_s = time.perf_counter() - t0
+    st = F.stats()
+    out = {"call_s": call_s, **{k: int(st[k]) for k in ("nsteps", "nfevals", "nniters",
+                                                          "nncfails", "netfails", "nlinsetups")
+                                if k in st}}
+    e = s.explicit()
+    f = ca.Function("f", [e["t"], e["x"], e["u"]], [e["ode"]])
+    x = s.x0
+    out["rhs_us"] = 1e6 * _median_time(f, 0.0, x, [])
+    if method == "cvodes-bdf":
+        J = ca.Function("J", [e["t"], e["x"], e["u"]], [ca.jacobian(e["ode"], e["x"])])
+        out["jacobian_ms"] = 1e3 * _median_time(J, 0.0, x, [], repeat=5)
+        A = ca.DM(np.eye(x.size)) - 1e-3 * J(0.0, x, [])
+        lin = ca.Linsol("lin", "qr", A.sparsity())   # CVODES's default linear solver here
+
+        def factor(A):
+            lin.sfact(A)
+            lin.nfact(A)
+        out["factor_ms"] = 1e3 * _median_time(factor, A, repeat=5)
+        out["jacobian_nnz"] = int(A.nnz())
+    return out
+
+
+def main(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--ns", type=int, nargs="*", default=[16, 32, 64])
+    p.add_argument("--families", nargs="*", default=list(FAMILIES))
+    p.add_argument("--target", type=float, default=1e-6)
+    p.add_argument("--t-final", type=float, default=5.0)
+    p.add_argument("--dt", type=float, default=0.01)
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--out", default=str(HERE.parent / "results" / "benchmarks" / "flex_scaling.json"))
+    args = p.parse_args(argv)
+    t_start = time.perf_counter()
+    result = {"description": __doc__.split("\n\n")[0], "target": args.target,
+              "t_final": args.t_final, "dt": args.dt, "repeat": args.repeat,
+              "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
+                          "load_before": os.getloadavg()},
+              "versions": {"phocp": ph.__version__, "casadi": ca.__version__},
+              "families": {}}
+    for fam in args.families:
+        sims, rows, guess = {}, [], RTOLS.index(1e-7)
+        for n in args.ns:
+            t0 = time.perf_counter()
+            sim = sims[n] = runners.PhocpSim(FAMILIES[fam](n))
+            setup = time.perf_counter() - t0
+            i, seen = loosest(sim, args.target, guess, args.t_final, args.dt)
+            guess = i
+            r = run(sim, RTOLS[i], args.t_final, args.dt)
+            rows.append({"model": sim.spec.name, "N": n, "states": int(sim.system.x0.size),
+                         "assemble_s": setup, "rtol": RTOLS[i], "method": r.setting["method"],
+                         "error": error(sim, r), "errors_seen": seen})
+            print(f"{sim.spec.name}: {r.setting['method']} rtol {RTOLS[i]:.1e} "
+                  f"error {rows[-1]['error']:.1e} (seen {seen})", flush=True)
+        times = {n: [] for n in args.ns}
+        for _ in range(args.repeat):
+            for row in rows:
+                r = run(sims[row["N"]], row["rtol"], args.t_final, args.dt)
+                times[row["N"]].append(r.wall_s)
+        for row in rows:
+            row["wall_s"] = float(np.median(times[row["N"]]))
+            row["wall_s_all"] = times[row["N"]]
+            row.update(counters(sims[row["N"]], row["method"], row["rtol"], args.t_final, args.dt))
+            row["per_step_ms"] = 1e3 * row["wall_s"] / row["nsteps"]
+        doublings = []
+        for a, b in zip(rows, rows[1:]):
+            if b["N"] == 2 * a["N"]:
+                doublings.append({"from": a["N"], "to": b["N"], "time": b["wall_s"] / a["wall_s"],
+                                  "steps": b["nsteps"] / a["nsteps"],
+                                  "per_step": b["per_step_ms"] / a["per_step_ms"],
+                                  "rhs": b["rhs_us"] / a["rhs_us"],
+                                  "rtol": b["rtol"] / a["rtol"]})
+        result["families"][fam] = {"rows": rows, "doublings": doublings}
+        for d in doublings:
+            print(f"{fam} N {d['from']} -> {d['to']}: time x{d['time']:.2f} = steps x{d['steps']:.2f}"
+                  f" * per step x{d['per_step']:.2f} (right-hand side x{d['rhs']:.2f}; rtol x{d['rtol']:.2g})",
+                  flush=True)
+    result["machine"]["load_after"] = os.getloadavg()
+    result["total_s"] = time.perf_counter() - t_start
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1, default=float) + "\n")
+    print(f"wrote {out}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
