@@ -16,7 +16,7 @@ kinetic energy and the total momentum's drift over the momentum the body exchang
 scales from the run itself), found by walking from the previous N's answer; then the median
 wall time of ``--repeat`` runs at that setting, interleaved over N. One more call of the
 integrator the run used gives its counters (steps, right-hand sides, Newton iterations,
-linear-solver set-ups), and the right-hand side (and, for BDF, the dense Jacobian of the
+linear-solver set-ups, Jacobian evaluations), and the right-hand side (and, for BDF, the dense Jacobian of the
 explicit form and its factorisation) are timed alone. A doubling's ratio is
 time(2N) / time(N); its factors are the ratios of the steps and of the time per step.
 
@@ -114,7 +114,8 @@ def counters(sim, method: str, rtol: float, t_final: float, dt: float) -> dict:
     call_s = time.perf_counter() - t0
     st = F.stats()
     out = {"call_s": call_s, **{k: int(st[k]) for k in ("nsteps", "nfevals", "nniters",
-                                                          "nncfails", "netfails", "nlinsetups")
+                                                          "nncfails", "netfails", "nlinsetups",
+                                                          "n_call_jacF", "n_call_jtimesF")
                                 if k in st}}
     e = s.explicit()
     f = ca.Function("f", [e["t"], e["x"], e["u"]], [e["ode"]])
