@@ -16,9 +16,10 @@ kinetic energy and the total momentum's drift over the momentum the body exchang
 scales from the run itself), found by walking from the previous N's answer; then the median
 wall time of ``--repeat`` runs at that setting, interleaved over N. One more call of the
 integrator the run used gives its counters (steps, right-hand sides, Newton iterations,
-linear-solver set-ups, Jacobian evaluations), and the right-hand side (and, for BDF, the dense Jacobian of the
-explicit form and its factorisation) are timed alone. A doubling's ratio is
-time(2N) / time(N); its factors are the ratios of the steps and of the time per step.
+linear-solver set-ups, Jacobian evaluations); the right-hand side (and, for BDF, the
+Jacobian of the explicit form and the numeric factorisation of the Newton matrix) are timed
+alone. A doubling's ratio is time(2N) / time(N); its factors are the ratios of the steps and
+of the time per step.
 
     python benchmarks/flex_scaling.py [--t-final 5] [--repeat 3] [--out results/benchmarks/flex_scaling.json]
 """
@@ -124,13 +125,10 @@ def counters(sim, method: str, rtol: float, t_final: float, dt: float) -> dict:
     if method == "cvodes-bdf":
         J = ca.Function("J", [e["t"], e["x"], e["u"]], [ca.jacobian(e["ode"], e["x"])])
         out["jacobian_ms"] = 1e3 * _median_time(J, 0.0, x, [], repeat=5)
-        A = ca.DM(np.eye(x.size)) - 1e-3 * J(0.0, x, [])
+        A = ca.DM.eye(x.size) - 1e-3 * J(0.0, x, [])   # the Newton matrix's pattern
         lin = ca.Linsol("lin", "qr", A.sparsity())   # CVODES's default linear solver here
-
-        def factor(A):
-            lin.sfact(A)
-            lin.nfact(A)
-        out["factor_ms"] = 1e3 * _median_time(factor, A, repeat=5)
+        lin.sfact(A)                                  # once; each Newton set-up refactors
+        out["factor_ms"] = 1e3 * _median_time(lin.nfact, A, repeat=5)
         out["jacobian_nnz"] = int(A.nnz())
     return out
 
