@@ -1,7 +1,7 @@
 """Flexible wings: time at a fixed error for N = 16, 32, 64 sections per side, the ratio per
 doubling of N, and where the time goes.
 
-Two families (``models.py``), both simulated with the defaults a user gets
+Two families (``models.py``), both simulated with the defaults a user gets, uncompiled
 (``phocp.simulate``, method "auto"):
 
 - ``flex_N``, compare.py's: every mode of the chain below 7.3 Hz, the lowest ones softening
@@ -52,12 +52,16 @@ RTOLS = [10.0 ** (-k / 2) for k in range(10, 27)]   # 1e-5 ... 1e-13
 FAMILIES = {"flex": models.flexible, "beam": models.beam}
 
 
+COMPILE = False   # the CasADi virtual machine: BDF's C would hold the dense Jacobian (minutes at N = 64)
+
+
 def run(sim: runners.PhocpSim, rtol: float, t_final: float, dt: float) -> runners.Run:
-    """One ``phocp.simulate`` with its defaults (method "auto", not compiled) at ``rtol``."""
+    """One ``phocp.simulate`` at ``rtol`` with its defaults (method "auto"), uncompiled."""
     setting = {"rtol": rtol, "atol": rtol * 1e-4}
     t0 = time.perf_counter()
     try:
-        res = ph.simulate(sim.system, t_final, dt, rtol=rtol, atol=rtol * 1e-4, progress=False)
+        res = ph.simulate(sim.system, t_final, dt, rtol=rtol, atol=rtol * 1e-4, progress=False,
+                          compile=COMPILE)
     except ph.SimulationError as exc:
         return runners.Run("phocp", sim.spec.name, setting, time.perf_counter() - t0,
                            np.zeros(0), ok=False, message=str(exc)[:200])
@@ -145,7 +149,7 @@ def main(argv=None) -> dict:
     args = p.parse_args(argv)
     t_start = time.perf_counter()
     result = {"description": __doc__.split("\n\n")[0], "target": args.target,
-              "t_final": args.t_final, "dt": args.dt, "repeat": args.repeat,
+              "t_final": args.t_final, "dt": args.dt, "repeat": args.repeat, "compile": COMPILE,
               "machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                           "load_before": os.getloadavg()},
               "versions": {"phocp": ph.__version__, "casadi": ca.__version__},
