@@ -380,6 +380,9 @@ def _compute(fn, axes, points, chains, out, records, scheduler, workers, progres
     """Submit the missing points (one task each, chained ones depending on their
     predecessor) and gather their records into ``records`` as they arrive."""
     todo = [c for c in _chains(axes, points, chains) if any(records[point_key(p)] is None for p in c)]
+    # the chains with the most points to run are submitted, and so start, first: with more
+    # chains than workers, the map of unequal chains (a resumed one) ends soonest
+    todo.sort(key=lambda c: -sum(records[point_key(p)] is None for p in c))
     if not todo:
         return
     Client, wait = _distributed("Client", "wait")
@@ -449,10 +452,24 @@ def _distributed(*names):
 
 def local_cluster(workers: int):
     """A Dask cluster of ``workers`` single-threaded processes on this machine (no
-    dashboard; its HTTP endpoint on a free port)."""
+    dashboard; its HTTP endpoint on a free port), whose workers keep C's own memory
+    allocator settings (:data:`WORKER_CONFIG`)."""
     LocalCluster, = _distributed("LocalCluster")
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
+    import dask
+    with dask.config.set(WORKER_CONFIG):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
+
+
+# Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which makes glibc hand freed
+# memory back to the system at once and fixes its mmap threshold: every large buffer
+# IPOPT's linear solver and CasADi allocate and free at each iteration then costs fresh
+# pages from the kernel. On the bat's optima that made a point 30 % slower. Unset (the
+# variable is left out of the workers' environment), glibc's adaptive defaults stay. BLAS
+# stays at one thread (Dask's OMP_NUM_THREADS, MKL_NUM_THREADS, OPENBLAS_NUM_THREADS = 1),
+# and the statistical profiler (a stack sample every 10 ms) is off.
+WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                 "distributed.worker.profile.enabled": False}
 
 
 class _Progress:

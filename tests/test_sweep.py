@@ -175,6 +175,29 @@ def test_chains_in_order_and_resumed_from_saved_state(cluster, tmp_path):
     assert [r["total"] for r in free.rows] == [s * r for s in grid["step"] for r in grid["rate"]]
 
 
+
+def test_longest_chain_starts_first(tmp_path):
+    """The chain with the most points to run starts first, wherever it is on the grid (a
+    map of more chains than workers then ends soonest)."""
+    log = tmp_path / "calls.log"
+    grid = [{"step": 1, "rate": 1.0}] + [{"step": s, "rate": 10.0} for s in (1, 2, 3)]
+    fn = lambda step, rate, previous=None: accumulate(step, rate, previous, str(log))  # noqa: E731
+    table = ph.sweep(fn, grid, out=tmp_path / "map", chains="step", workers=1, progress=False)
+    assert [r["total"] for r in table.rows] == [1.0, 10.0, 30.0, 60.0]
+    assert logged(log)[0] == (1, 10.0)
+
+
+def test_local_workers_keep_one_blas_thread_and_glibc_malloc(cluster):
+    """The local workers' BLAS runs on one thread, and glibc's memory allocator keeps its
+    adaptive defaults (Dask's MALLOC_TRIM_THRESHOLD_ made OCP points 30 % slower)."""
+    from dask.distributed import Client
+    with Client(cluster) as client:
+        env = client.run(lambda: {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS",
+                                                                   "OPENBLAS_NUM_THREADS")})
+    assert len(env) == 2
+    assert all(e == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+               for e in env.values()), env
+
 @pytest.mark.parametrize("grid, chains, names", [
     ({"theta0": [0.1], "bodyy": ["rod"]}, None, ["'bodyy': not a parameter", "'body': a parameter"]),
     ({"theta0": [], "body": ["rod"]}, None, ["'theta0': the axis is empty"]),
