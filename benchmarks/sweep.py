@@ -4,6 +4,10 @@
   continuation chains of 9 warm-started optima, ``problems/bat_turn_map.py``'s ``point``)
   on a local cluster of 1 worker over that on 2 workers, each from a fresh directory, the
   cluster's start and close included (the median of ``--repeat`` interleaved runs);
+- ``speedup_bound_from_chains``: on 2 workers, the points' summed time over that of the
+  longest chain (whose points run one after the other): the speed-up if the map cost
+  nothing and the cluster started at once; the chains are unequal (their optima take
+  different numbers of IPOPT iterations), so it is below 2;
 - ``overhead_per_point_s``: what the map adds to the points' own time: for the bat map
   (wall time x workers - the points' summed time) / points, cluster start included; and
   for maps of points that do nothing on 2 workers (``--noop`` and a quarter of it), the
@@ -59,7 +63,12 @@ def timed_map(fn, grid, workers: int, chains=None) -> dict:
     if failed:
         raise RuntimeError(f"benchmark map: {len(failed)} points failed: {failed[0]['error']}")
     points_s = float(sum(r["wall_s"] for r in table.rows))
+    chain_s: dict[str, float] = {}          # each chain's summed point time: the longest bounds the wall
+    for r in table.rows:
+        name = json.dumps({a: r[a] for a in table.axes if a != chains}, sort_keys=True)
+        chain_s[name] = chain_s.get(name, 0.0) + r["wall_s"]
     return {"workers": workers, "points": len(table), "wall_s": wall, "points_s": points_s,
+            "chains_s": chain_s if chains else None,
             "overhead_per_point_s": (wall * workers - points_s) / len(table),
             "ipopt_iterations": [r.get("ipopt_iterations") for r in table.rows],
             "objective": [r.get("objective") for r in table.rows]}
@@ -98,6 +107,7 @@ def main(argv=None) -> dict:
         "wall_1_worker_s_median": wall[1], "wall_2_workers_s_median": wall[2],
         "speedup_2_workers": wall[1] / wall[2],
         "same_optima_1_and_2_workers": same,
+        "speedup_bound_from_chains": float(np.median([r["points_s"] / max(r["chains_s"].values()) for r in runs[2]])),
         "point_cost_s_mean": per_point,
         "overhead_per_point_s": {
             "bat_map_1_worker": float(np.median([r["overhead_per_point_s"] for r in runs[1]])),
@@ -122,7 +132,8 @@ def main(argv=None) -> dict:
         path.write_text(json.dumps(out, indent=1))
     print(f"bat_turn_map {len(targets)} targets x {len(FLAP_PEAKS_DEG)} flap amplitudes (N = {N}): "
           f"1 worker {wall[1]:.1f} s, 2 workers {wall[2]:.1f} s, speed-up {wall[1] / wall[2]:.2f}x "
-          f"(same optima: {same}); an optimum {per_point:.2f} s; map overhead per point "
+          f"(same optima: {same}; at most {out['speedup_bound_from_chains']:.2f}x from the chains' lengths); "
+          f"an optimum {per_point:.2f} s; map overhead per point "
           f"{marginal * 1e3:.1f} ms, cluster start {startup:.1f} s; 1,000 points on 64 cores ~{projection:.0f} s")
     return out
 

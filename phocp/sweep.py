@@ -461,13 +461,14 @@ def local_cluster(workers: int):
                             scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
 
 
-# Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which makes glibc hand freed
-# memory back to the system at once and fixes its mmap threshold: every large buffer
-# IPOPT's linear solver and CasADi allocate and free at each iteration then costs fresh
-# pages from the kernel. On the bat's optima that made a point 30 % slower. Unset (the
-# variable is left out of the workers' environment), glibc's adaptive defaults stay. BLAS
-# stays at one thread (Dask's OMP_NUM_THREADS, MKL_NUM_THREADS, OPENBLAS_NUM_THREADS = 1),
-# and the statistical profiler (a stack sample every 10 ms) is off.
+# Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536: glibc then hands freed memory
+# back to the system at once and fixes its mmap threshold, so the large buffers IPOPT's
+# linear solver frees and allocates again at every iteration come back as fresh pages.
+# Left out, glibc keeps its adaptive defaults: the bat's map on 2 workers
+# (benchmarks/sweep.py) took a median 28.4 s (4 runs) against 29.8 s (6 runs) with it, a
+# gain within the spread of identical runs on a shared machine (25.9 to 29.7 s). BLAS stays
+# at one thread (Dask's own OMP_NUM_THREADS, MKL_NUM_THREADS, OPENBLAS_NUM_THREADS = 1), and
+# the statistical profiler (a stack sample every 10 ms) is off.
 WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
                  "distributed.worker.profile.enabled": False}
 

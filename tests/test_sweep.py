@@ -189,7 +189,7 @@ def test_longest_chain_starts_first(tmp_path):
 
 def test_local_workers_keep_one_blas_thread_and_glibc_malloc(cluster):
     """The local workers' BLAS runs on one thread, and glibc's memory allocator keeps its
-    adaptive defaults (Dask's MALLOC_TRIM_THRESHOLD_ made OCP points 30 % slower)."""
+    adaptive defaults (no MALLOC_TRIM_THRESHOLD_ from Dask: ``phocp.sweep.WORKER_CONFIG``)."""
     from dask.distributed import Client
     with Client(cluster) as client:
         env = client.run(lambda: {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS",
@@ -293,6 +293,6 @@ def test_phocp_run_resumes_a_stopped_map(cluster, tmp_path, monkeypatch):
                 cli.main(["run", "mapping", "--out", str(tmp_path / "mapping")])
         else:
             assert cli.main(["run", "mapping", "--out", str(tmp_path / "mapping")]) == 0
-    assert logged(log) == [(0.1, "rod"), (0.5, "rod"), (1.0, "rod")]   # each point once
+    assert sorted(logged(log)) == [(0.1, "rod"), (0.5, "rod"), (1.0, "rod")]   # each point once (two run at once)
     assert len(list((tmp_path / "mapping" / "map").glob("p*"))) == 3
     assert not (tmp_path / "mapping.failed" / "map").exists()
