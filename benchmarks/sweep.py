@@ -8,6 +8,10 @@
   longest chain (whose points run one after the other): the speed-up if the map cost
   nothing and the cluster started at once; the chains are unequal (their optima take
   different numbers of IPOPT iterations), so it is below 2;
+- ``points_s_1_over_2_workers``: the points' summed time on 1 worker over that on 2: at
+  most 1 on a steady machine (on 1 worker a point has the other core's caches and memory
+  bandwidth to itself); above 1, the machine slowed during the 1-worker runs and the
+  speed-up is overstated;
 - ``overhead_per_point_s``: what the map adds to the points' own time: for the bat map
   (wall time x workers - the points' summed time) / points, cluster start included; and
   for maps of points that do nothing on 2 workers (``--noop`` and a quarter of it), the
@@ -107,6 +111,8 @@ def main(argv=None) -> dict:
         "wall_1_worker_s_median": wall[1], "wall_2_workers_s_median": wall[2],
         "speedup_2_workers": wall[1] / wall[2],
         "same_optima_1_and_2_workers": same,
+        "points_s_1_over_2_workers": float(np.median([r["points_s"] for r in runs[1]])
+                                           / np.median([r["points_s"] for r in runs[2]])),
         "speedup_bound_from_chains": float(np.median([r["points_s"] / max(r["chains_s"].values()) for r in runs[2]])),
         "point_cost_s_mean": per_point,
         "overhead_per_point_s": {
