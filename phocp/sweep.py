@@ -464,11 +464,11 @@ def local_cluster(workers: int):
 # Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536: glibc then hands freed memory
 # back to the system at once and fixes its mmap threshold, so the large buffers IPOPT's
 # linear solver frees and allocates again at every iteration come back as fresh pages.
-# Left out, glibc keeps its adaptive defaults: the bat's map on 2 workers
-# (benchmarks/sweep.py) took a median 28.4 s (4 runs) against 29.8 s (6 runs) with it, a
-# gain within the spread of identical runs on a shared machine (25.9 to 29.7 s). BLAS stays
-# at one thread (Dask's own OMP_NUM_THREADS, MKL_NUM_THREADS, OPENBLAS_NUM_THREADS = 1), and
-# the statistical profiler (a stack sample every 10 ms) is off.
+# Left out, glibc keeps its adaptive defaults. On the bat's map (benchmarks/sweep.py) no
+# clear gain could be measured: on 2 workers 25.9 to 29.7 s (9 runs) with it left out,
+# 27.4 to 30.7 s (6 runs) with it, as much as identical runs differ on this shared machine.
+# BLAS stays at one thread (Dask's own OMP_NUM_THREADS, MKL_NUM_THREADS, OPENBLAS_NUM_THREADS
+# = 1), and the statistical profiler (a stack sample every 10 ms) is off.
 WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
                  "distributed.worker.profile.enabled": False}
 
