@@ -6,8 +6,8 @@ model finds its library there and compiles nothing. Without a compiler (``$CC``,
 ``gcc`` on the PATH) or when compiling fails, :func:`compiled` says so once and returns the
 function as it was, so everything still runs, only slower.
 
-:func:`library_path` says where a function's library is kept (:func:`is_cached`: whether it is), and
-:func:`compile_seconds` what building it is expected to cost: ``simulate(compile="auto")``
+:func:`library_path` says where a function's library is kept, and :func:`compile_seconds`
+what building it is expected to cost: ``simulate(compile="auto")``
 weighs the two against the time the model has spent in CasADi's virtual machine.
 """
 from __future__ import annotations
@@ -23,8 +23,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "is_cached", "library_path",
-           "compile_seconds"]
+__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "library_path", "compile_seconds"]
 
 _WARNED: set = set()
 FLAGS = ("-O2", "-shared", "-fPIC")
@@ -94,11 +93,6 @@ def library_path(f: ca.Function, derivatives: bool = True, stand_in: bool = Fals
     key = hashlib.sha256("|".join([f.serialize(), str(derivatives), ca.__version__, *FLAGS])
                          .encode()).hexdigest()[:20]
     return cache_dir() / f"{f.name()}_{key}.so"
-
-
-def is_cached(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> bool:
-    """Whether :func:`compiled` (same arguments) would find ``f``'s library on disk."""
-    return library_path(f, derivatives, stand_in).exists()
 
 
 def compile_seconds(f: ca.Function, derivatives: bool = False) -> float:
