@@ -20,6 +20,7 @@ is not larger (by the factor of 2 for round-off) and within the target, which a 
 whose error grew with a change of the code would break early on. The two largest chains
 (32 and 64 links: minutes uncompiled) are re-run over the whole 20 s under the ``slow``
 marker (``pytest -m slow``), where the error must also be no less than half the committed.
+The air benchmark's settings (results/benchmarks/air_speed.json) are re-run likewise.
 """
 import json
 import sys
@@ -91,3 +92,39 @@ def test_committed_setting_still_reaches_its_error(summary, model, target, sims)
     assert err <= target, f"{model} at {setting}: error {err:.3g} over the target {target:g}"
     low = 0.0 if short else row["error_reached"] / 2  # over a shorter horizon: not more
     assert low <= err <= 2 * row["error_reached"], (err, row["error_reached"])
+
+
+AIR = json.loads((BENCH / "air_speed.json").read_text())
+AIR_CASES = sorted({(r["model"], r["target"]) for r in AIR["rows"]})
+
+
+@pytest.fixture(scope="module")
+def air_systems():
+    """benchmarks/air_speed.py's models (vacuum, still air, head wind), assembled once."""
+    import air_speed  # noqa: E402  (benchmarks/)
+    import phocp as ph
+    winds = {"vacuum": None, **{f"air, wind {w:g} m/s": w for w in air_speed.WINDS}}
+    return air_speed, {name: ph.assemble(air_speed.model(w)) for name, w in winds.items()}
+
+
+def test_every_air_row_is_checked(air_systems):
+    """Each model of the air benchmark at each of its targets, in both columns."""
+    air_speed, systems = air_systems
+    assert AIR_CASES == sorted((m, t) for m in systems for t in air_speed.TARGETS)
+    assert all(sorted(r["run"] for r in AIR["rows"] if (r["model"], r["target"]) == c) == sorted(air_speed.COLUMNS)
+               for c in AIR_CASES)
+
+
+@pytest.mark.parametrize("model, target", AIR_CASES)
+def test_committed_air_setting_still_reaches_its_error(model, target, air_systems):
+    """The air benchmark's settings (each column's fastest, README's "Cost" line) re-run
+    uncompiled over the whole 20 s: within the target, and the committed error to the factor
+    of 2 allowed for round-off (measured: equal to 4 digits)."""
+    import phocp as ph
+    air_speed, systems = air_systems
+    for row in (r for r in AIR["rows"] if (r["model"], r["target"]) == (model, target)):
+        res = ph.simulate(systems[model], AIR["t_final"], dt=0.01, rtol=row["rtol"], atol=row["atol"],
+                          progress=False, compile=False)
+        err = air_speed.error(res)
+        assert err <= target, f"{model} at rtol {row['rtol']:g}: error {err:.3g} over {target:g}"
+        assert row["error"] / 2 <= err <= 2 * row["error"], (err, row["error"])
