@@ -65,13 +65,16 @@ def model() -> ph.Model:
     return m
 
 
-def build(roll_deg: float = ROLL_DEG) -> tuple[ph.Model, ocp.Problem]:
-    m = model()
+def build(roll_deg: float = ROLL_DEG, m: ph.Model | None = None,
+          jerk_weight: float = JERK_WEIGHT) -> tuple[ph.Model, ocp.Problem]:
+    """The least-effort roll problem on ``m`` (default :func:`model`; gull_roll_air passes
+    the same robot in air, with its own jerk weight)."""
+    m = model() if m is None else m
     problem = ocp.Problem(m, controls=CONTROLS, horizon=HORIZON)
     for j in CONTROLS:
         problem.bounds(j, q=(-np.radians(RANGE_DEG), np.radians(RANGE_DEG)))
     problem.periodic().final(roll=np.radians(roll_deg))
-    problem.minimize(ocp.EffortSquared(), JERK_WEIGHT * ocp.Smoothness(order=3))
+    problem.minimize(ocp.EffortSquared(), jerk_weight * ocp.Smoothness(order=3))
     return m, problem
 
 

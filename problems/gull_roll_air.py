@@ -53,13 +53,7 @@ def model() -> ph.Model:
 
 
 def build(roll_deg: float = ROLL_DEG) -> tuple[ph.Model, ocp.Problem]:
-    m = model()
-    problem = ocp.Problem(m, controls=CONTROLS, horizon=HORIZON)
-    for j in CONTROLS:
-        problem.bounds(j, q=(-np.radians(RANGE_DEG), np.radians(RANGE_DEG)))
-    problem.periodic().final(roll=np.radians(roll_deg))
-    problem.minimize(ocp.EffortSquared(), JERK_WEIGHT * ocp.Smoothness(order=3))
-    return m, problem
+    return gull_roll.build(roll_deg, model(), JERK_WEIGHT)
 
 
 def effort_squared(res: ph.Result) -> float:
