@@ -23,7 +23,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "library_path", "compile_seconds"]
+__all__ = ["compiled", "cache_dir", "compiler", "evaluate", "library_path", "compile_seconds",
+           "build_library"]
 
 _WARNED: set = set()
 FLAGS = ("-O2", "-shared", "-fPIC")
@@ -60,30 +61,36 @@ def compiled(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -
     that are asked for but never evaluated (CVODES's fixed-point corrector builds a
     Jacobian function at set-up and never calls it). The Jacobian of a large tree's
     dynamics is dense, and compiling it dominates (minutes for 64 bodies)."""
-    cc = compiler()
-    if cc is None:
+    if compiler() is None:
         _note("no C compiler found ($CC, cc, gcc): running CasADi's virtual machine instead")
         return f
     lib = library_path(f, derivatives, stand_in)
-    derivatives = derivatives and not stand_in
-    name = lib.stem
     if not lib.exists():
-        lib.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
-            cg = ca.CodeGenerator(f"{name}.c")
-            cg.add(f)
-            if derivatives:
-                cg.add(f.jacobian())
-            cg.generate(tmp + os.sep)
-            out = Path(tmp) / f"{name}.so"
-            run = subprocess.run([cc, *FLAGS, str(Path(tmp) / f"{name}.c"), "-o", str(out), "-lm"],
-                                 capture_output=True, text=True)
-            if run.returncode != 0:
-                _note(f"compiling {f.name()} failed ({run.stderr.strip()[:200]}); "
-                      f"running CasADi's virtual machine instead")
-                return f
-            os.replace(out, lib)
+        error = build_library(lib, [f, f.jacobian()] if derivatives and not stand_in else [f])
+        if error:
+            _note(f"compiling {f.name()} failed ({error[:200]}); running CasADi's virtual machine instead")
+            return f
     return ca.external(f.name(), str(lib), {"enable_fd": True} if stand_in else {})
+
+
+def build_library(lib: Path, fns, flags=FLAGS) -> str | None:
+    """Generate C for the CasADi functions ``fns`` and compile it with ``flags`` into the
+    shared library ``lib`` (written whole, by a rename); the compiler's error, or None."""
+    cc = compiler()
+    if cc is None:
+        return "no C compiler found ($CC, cc, gcc)"
+    cg = ca.CodeGenerator(f"{lib.stem}.c", {"with_header": False})
+    for f in fns:
+        cg.add(f)
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+        c_file, so_file = Path(tmp) / "f.c", Path(tmp) / "f.so"
+        c_file.write_text(cg.dump())
+        run = subprocess.run([cc, *flags, str(c_file), "-o", str(so_file), "-lm"], capture_output=True, text=True)
+        if run.returncode != 0:
+            return run.stderr.strip() or f"{cc} exited with {run.returncode}"
+        os.replace(so_file, lib)
+    return None
 
 
 def library_path(f: ca.Function, derivatives: bool = True, stand_in: bool = False) -> Path:

@@ -25,8 +25,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,23 +32,19 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+from ..compile import build_library, cache_dir
+
 __all__ = ["Block", "BlockNLP", "compiled", "block_derivatives", "differentiated", "CACHE"]
 
-CACHE = Path(os.environ.get("PHOCP_CACHE", Path.home() / ".cache" / "phocp"))
+CACHE = cache_dir()   # $PHOCP_CACHE, as phocp.compile keeps its libraries
 
 
 def _build_library(lib: Path, fns, flags) -> None:
-    """Compile ``fns`` (CasADi Functions) into the shared library ``lib`` (``$CC`` or ``cc``)."""
-    cg = ca.CodeGenerator(f"{lib.stem}_gen", {"with_header": False})
-    for f in fns:
-        cg.add(f)
-    lib.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
-        c_file, so_file = Path(tmp) / "f.c", Path(tmp) / "f.so"
-        c_file.write_text(cg.dump())
-        subprocess.run([os.environ.get("CC", "cc"), *flags, "-shared", "-fPIC", "-o", str(so_file),
-                        str(c_file), "-lm"], check=True, capture_output=True)
-        os.replace(so_file, lib)
+    """Compile ``fns`` into the shared library ``lib`` (:func:`phocp.compile.build_library`);
+    an OSError when that fails."""
+    error = build_library(lib, fns, (*flags, "-shared", "-fPIC"))
+    if error:
+        raise OSError(f"compiling {lib.name} failed: {error[:200]}")
 
 
 def compiled(f: ca.Function, cache: Path | None = None, flags=("-O1",)) -> ca.Function:
@@ -113,7 +107,7 @@ def block_derivatives(name: str, fn: ca.Function, compile: bool = False, flags=(
             np.savez(tmp, jr=np.asarray(jr, int), jc=np.asarray(jc, int),
                      hr=np.asarray(hr, int), hc=np.asarray(hc, int))
             os.replace(tmp, patterns)   # last, whole: a library with its patterns is complete
-        except (OSError, subprocess.CalledProcessError):  # no C compiler: evaluate as SX
+        except OSError:  # no C compiler, or it failed: evaluate as SX
             pass
     out = (fj, (jr, jc), fh, (hr, hc))
     _DERIVATIVES[key] = out
