@@ -452,25 +452,11 @@ def _distributed(*names):
 
 def local_cluster(workers: int):
     """A Dask cluster of ``workers`` single-threaded processes on this machine (no
-    dashboard; its HTTP endpoint on a free port), whose workers keep C's own memory
-    allocator settings (:data:`WORKER_CONFIG`)."""
+    dashboard; its HTTP endpoint on a free port). Dask holds each worker's BLAS and OpenMP
+    to one thread, so two workers on two cores do not oversubscribe them."""
     LocalCluster, = _distributed("LocalCluster")
-    import dask
-    with dask.config.set(WORKER_CONFIG):
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                            scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
-
-
-# Dask starts its workers with MALLOC_TRIM_THRESHOLD_=65536: glibc then hands freed memory
-# back to the system at once and fixes its mmap threshold, so the large buffers IPOPT's
-# linear solver frees and allocates again at every iteration come back as fresh pages.
-# Left out, glibc keeps its adaptive defaults. On the bat's map (benchmarks/sweep.py) no
-# clear gain could be measured: on 2 workers 25.9 to 29.7 s (9 runs) with it left out,
-# 27.4 to 30.7 s (6 runs) with it, as much as identical runs differ on this shared machine.
-# BLAS stays at one thread (Dask's own OMP_NUM_THREADS, MKL_NUM_THREADS, OPENBLAS_NUM_THREADS
-# = 1), and the statistical profiler (a stack sample every 10 ms) is off.
-WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
-                 "distributed.worker.profile.enabled": False}
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
 
 
 class _Progress:

@@ -187,16 +187,14 @@ def test_longest_chain_starts_first(tmp_path):
     assert logged(log)[0] == (1, 10.0)
 
 
-def test_local_workers_keep_one_blas_thread_and_glibc_malloc(cluster):
-    """The local workers' BLAS runs on one thread, and glibc's memory allocator keeps its
-    adaptive defaults (no MALLOC_TRIM_THRESHOLD_ from Dask: ``phocp.sweep.WORKER_CONFIG``)."""
+def test_local_workers_keep_one_blas_thread(cluster):
+    """The local workers' BLAS and OpenMP run on one thread each (two workers, two cores)."""
     from dask.distributed import Client
     with Client(cluster) as client:
-        env = client.run(lambda: {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS",
-                                                                   "OPENBLAS_NUM_THREADS")})
+        env = client.run(lambda: {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")})
     assert len(env) == 2
-    assert all(e == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-               for e in env.values()), env
+    assert all(e == {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"} for e in env.values()), env
+
 
 @pytest.mark.parametrize("grid, chains, names", [
     ({"theta0": [0.1], "bodyy": ["rod"]}, None, ["'bodyy': not a parameter", "'body': a parameter"]),
