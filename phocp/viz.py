@@ -36,10 +36,15 @@ def time_plots(t, panels, title: str = ""):
                    title)
 
 
+MARKED = 30   # series of at most this many points are drawn with markers
+
+
 def overlay(panels, title: str = "", xlabel: str = "t [s]"):
     """Like :func:`time_plots`, each series with its own time: ``{label: (t, y)}`` (or any
     abscissa, named by ``xlabel``). A label keeps one colour (and line style) in every
-    panel, and different labels never share one."""
+    panel, and different labels never share one. A series of few points (a map over a
+    handful of speeds or targets: at most :data:`MARKED`) marks each point, so that the line
+    between them is not read as measured."""
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.2 * len(panels) + 0.6), sharex=True,
                              squeeze=False)
@@ -52,7 +57,8 @@ def overlay(panels, title: str = "", xlabel: str = "t [s]"):
         for label, (t, y) in series.items():
             n = styles[label]
             ax.plot(t, y, label=label, lw=1.2, color=palette[n % len(palette)],
-                    ls=("-", "--", ":", "-.")[(n // len(palette)) % 4])
+                    ls=("-", "--", ":", "-.")[(n // len(palette)) % 4],
+                    marker="o" if 1 < np.size(t) <= MARKED and np.ptp(y) > 0 else None, ms=3.5)
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         if len(series) > 1:

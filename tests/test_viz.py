@@ -206,3 +206,15 @@ def test_a_label_keeps_its_colour_across_panels_and_no_two_labels_share_one():
     assert all(len(c) == 1 for c in colour.values())
     assert len({next(iter(c)) for c in colour.values()}) == 3
     assert fig.axes[-1].get_xlabel() == "shoulder [deg]"
+
+
+def test_overlay_marks_the_points_of_a_sparse_map_only():
+    """A map over three speeds shows its three points; a time series and a constant
+    reference line are drawn as lines."""
+    import numpy as np
+    from phocp import viz
+    s, t = np.array([1.0, 3.0, 5.0]), np.linspace(0, 1, 200)
+    fig = viz.overlay([("share", {"map": (s, [0.97, 0.86, -0.14]), "reference": (s, np.full(3, 0.5))}),
+                       ("signal", {"motion": (t, np.sin(t))})], xlabel="speed [m/s]")
+    marks = {line.get_label(): line.get_marker() for ax in fig.axes for line in ax.get_lines()}
+    assert marks == {"map": "o", "reference": "None", "motion": "None"}, marks
