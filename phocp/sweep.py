@@ -9,8 +9,12 @@ Points run as tasks on ``dask.distributed``: by default on a local cluster of pr
 that the call starts and closes, or on an existing cluster given its scheduler address.
 ``chains="axis"`` runs the points along that axis in order, each receiving
 ``previous=`` the prior point's returned dict (``None`` at the start of a chain and after a
-failed point); the chains (the other axes' combinations) run in parallel. By default every
-point is independent and ``fn`` gets no ``previous``.
+failed point); the chains (the other axes' combinations) run in parallel.
+``chains=("axis", value)`` starts each chain at that value instead and continues outward
+to both ends, each side warm-started from its neighbour nearer the start: two strands per
+chain that run in parallel once the start is solved (a map of few, unequal chains then
+keeps more workers busy; the optima found may differ, as continuation is path-dependent).
+By default every point is independent and ``fn`` gets no ``previous``.
 
 Each finished point is written to ``out/KEY/`` (``record.json``, and ``result.npz/.json``
 and ``state.pkl`` when returned), KEY a stable hash of the point: the directory is filled
@@ -139,8 +143,13 @@ def _check(fn, axes: list[str], points: list[dict], chains) -> list[str]:
     if PREVIOUS in axes:
         problems.append(f"{PREVIOUS!r}: reserved for the warm start of a chain, not a grid axis")
     if chains is not None:
-        if chains not in axes:
+        axis, start = _chain_axis(chains)
+        if axis not in axes:
             problems.append(f"chains={chains!r}: not an axis of the grid (axes: {axes})")
+        elif start is not None:
+            problems += [f"chains={chains!r}: the start {start!r} is not a value of {axis!r} "
+                         f"in the chain {rest}" for rest, chain in _groups(axes, points, axis).items()
+                         if _plain(start) not in [p[axis] for p in chain]]
         if PREVIOUS not in params and not takes_any:
             problems.append(f"chains={chains!r}: {fn.__name__} must take a {PREVIOUS!r} argument "
                             f"(the prior point's returned dict, or None)")
@@ -156,15 +165,43 @@ def _check(fn, axes: list[str], points: list[dict], chains) -> list[str]:
     return problems
 
 
-def _chains(axes: list[str], points: list[dict], chains) -> list[list[dict]]:
-    """The points grouped into chains, each in grid order (one point each if no chains)."""
-    if chains is None:
-        return [[p] for p in points]
+def _chain_axis(chains) -> tuple[str, object]:
+    """``chains`` as (axis, start value or None)."""
+    if isinstance(chains, (tuple, list)):
+        if len(chains) != 2:
+            raise ValueError(f"sweep: chains={chains!r}: an axis name or (axis, start value)")
+        return chains[0], chains[1]
+    return chains, None
+
+
+def _groups(axes: list[str], points: list[dict], axis: str) -> dict[str, list[dict]]:
+    """The points by their values on the other axes, in grid order."""
     groups: dict[str, list[dict]] = {}
     for p in points:
-        rest = {a: p[a] for a in axes if a != chains}
-        groups.setdefault(json.dumps(rest, sort_keys=True), []).append(p)
-    return list(groups.values())
+        groups.setdefault(json.dumps({a: p[a] for a in axes if a != axis}, sort_keys=True), []).append(p)
+    return groups
+
+
+def _chains(axes: list[str], points: list[dict], chains) -> list[list[tuple[dict, dict | None]]]:
+    """The points grouped into chains of (point, the point it starts from or None), in
+    the order to submit them: along the axis in grid order, or from the start value
+    outward (first towards the end of the axis, then towards its beginning); one point
+    each if no chains."""
+    if chains is None:
+        return [[(p, None)] for p in points]
+    axis, start = _chain_axis(chains)
+    linked = []
+    for chain in _groups(axes, points, axis).values():
+        i0 = 0 if start is None else [p[axis] for p in chain].index(_plain(start))
+        up = [(chain[i], chain[i - 1]) for i in range(i0 + 1, len(chain))]
+        down = [(chain[i], chain[i + 1]) for i in range(i0 - 1, -1, -1)]
+        linked.append([(chain[i0], None)] + up + down)
+    return linked
+
+
+def _strands(chain: list[tuple[dict, dict | None]]) -> int:
+    """How many points of a chain can run at once (1, or 2 from a start in the middle)."""
+    return max(1, sum(1 for p, before in chain if before is chain[0][0]))
 
 
 # -- one point, on a worker ----------------------------------------------------------------
@@ -196,8 +233,6 @@ def _run_point(fn, point: dict, out: str, previous, chained: bool) -> dict:
     final = out / point_key(point)
     if isinstance(previous, str):                 # a finished point on disk
         previous = _stored(Path(previous))
-    elif isinstance(previous, dict):              # the prior task's output
-        previous = previous["value"]
     rec = _read(final)
     if rec is not None:                           # done by an earlier task: never twice
         return {"record": rec, "value": _stored(final)}
@@ -332,13 +367,15 @@ def _row(point: dict, rec: dict | None, out: Path) -> dict:
 
 # -- the map -------------------------------------------------------------------------------
 def sweep(fn, grid, out, scheduler: str | None = None, workers: int | None = None,
-          chains: str | None = None, retry_failed: bool = False, progress: bool = True) -> SweepTable:
+          chains: str | tuple | None = None, retry_failed: bool = False,
+          progress: bool = True) -> SweepTable:
     """Run ``fn(**point)`` at every point of ``grid`` and gather the table (module docstring).
 
     ``scheduler``: a Dask scheduler address (``"tcp://host:8786"``) to run on an existing
     cluster; ``None`` starts a local cluster of ``workers`` processes (default: as many as
-    there are cores, at most one per chain) and closes it at the end. ``chains``: the axis
-    along which points run in order, warm-starting each other (``None``: all independent).
+    there are cores, at most one per strand of a chain) and closes it at the end.
+    ``chains``: the axis along which points run in order, warm-starting each other, or
+    ``(axis, start value)`` to run from that value outward (``None``: all independent).
     A bad grid is refused before anything starts; Ctrl-C keeps every finished point."""
     axes, points, problems = _points(grid)
     if not problems:
@@ -377,58 +414,67 @@ def sweep_table(grid, out) -> SweepTable:
 
 
 def _compute(fn, axes, points, chains, out, records, scheduler, workers, progress) -> None:
-    """Submit the missing points (one task each, chained ones depending on their
-    predecessor) and gather their records into ``records`` as they arrive."""
-    todo = [c for c in _chains(axes, points, chains) if any(records[point_key(p)] is None for p in c)]
-    # the chains with the most points to run are submitted, and so start, first: with more
-    # chains than workers, the map of unequal chains (a resumed one) ends soonest
-    todo.sort(key=lambda c: -sum(records[point_key(p)] is None for p in c))
+    """Run the missing points and gather their records into ``records`` as they arrive. A
+    point is submitted once the point it starts from is finished, with that point's value
+    (not a dependency on its task, which would tie a chain to one worker): a free worker
+    takes the ready point with the most points of its chain after it."""
+    todo = [c for c in _chains(axes, points, chains) if any(records[point_key(p)] is None for p, _ in c)]
     if not todo:
         return
     Client, wait = _distributed("Client", "wait")
-    n_missing = sum(records[point_key(p)] is None for c in todo for p in c)
+    after: dict[str, list[dict]] = {}             # point key -> the points that start from it
+    weight: dict[str, int] = {}                   # point key -> it and the points after it
+    for chain in todo:
+        for p, start in chain:
+            if start is not None:
+                after.setdefault(point_key(start), []).append(p)
+        for p, _ in reversed(chain):              # a point comes after the one it starts from
+            weight[point_key(p)] = 1 + sum(weight[point_key(q)] for q in after.get(point_key(p), ()))
+
+    n_missing = sum(records[point_key(p)] is None for c in todo for p, _ in c)
     cluster = None
     if scheduler is None:
-        n = workers or max(1, min(os.cpu_count() or 1, len(todo) if chains else n_missing))
+        n = workers or max(1, min(os.cpu_count() or 1, sum(map(_strands, todo)) if chains else n_missing))
         cluster = local_cluster(n)
     client = Client(cluster if cluster is not None else scheduler)
     bar = _Progress(len(points), sum(r is not None for r in records.values()),
                     sum(r is not None and r["status"] == "failed" for r in records.values()), progress)
-    pending, before = {}, {}
+    pending = {}
+
+    def submit(p, previous):
+        k = point_key(p)
+        full = client.submit(_run_point, fn, p, str(out), previous, chains is not None, priority=weight[k],
+                             key=f"sweep-point-{k}-{uuid.uuid4().hex[:6]}", pure=False)
+        if any(records[point_key(q)] is None for q in after.get(k, ())):
+            pending[full] = k, True               # its value goes on along the chain
+        else:                                     # only its record comes back here
+            pending[client.submit(_record_of, full, key=f"sweep-record-{k}-{uuid.uuid4().hex[:6]}")] = k, False
+
     try:
-        for chain in todo:
-            prev_out, prev_key = None, None
-            for p in chain:
-                k = point_key(p)
-                if records[k] is not None:
-                    prev_out, prev_key = str(out / k), None
-                    continue
-                full = client.submit(_run_point, fn, p, str(out), prev_out, chains is not None,
-                                     key=f"sweep-point-{k}-{uuid.uuid4().hex[:6]}", pure=False)
-                rec = client.submit(_record_of, full, key=f"sweep-record-{k}-{uuid.uuid4().hex[:6]}")
-                pending[rec], before[k] = k, prev_key
-                prev_out, prev_key = full, k
-            del prev_out
-        waiting = set(pending.values())
+        ready = [(p, start) for chain in todo for p, start in chain if records[point_key(p)] is None
+                 and (start is None or records[point_key(start)] is not None)]
+        for p, start in sorted(ready, key=lambda link: -weight[point_key(link[0])]):   # a free worker takes the first
+            submit(p, None if start is None else str(out / point_key(start)))
         while pending:
             try:
                 done, _ = wait(list(pending), timeout=0.5, return_when="FIRST_COMPLETED")
             except TimeoutError:                  # nothing new: refresh the bar
                 done = ()
             for f in done:
-                k = pending.pop(f)
-                waiting.discard(k)
+                (k, full), value = pending.pop(f), None
                 if f.status == "finished":
-                    records[k] = f.result()
+                    output = f.result()
+                    records[k], value = (output["record"], output["value"]) if full else (output, None)
                     bar.arrived(records[k]["status"] == "failed")
                 else:                             # lost (a worker killed too often, a cancel)
                     why = f.exception() if f.status == "error" else f.status
                     records[k] = {"key": k, "metrics": {}, "status": "failed", "wall_s": None,
                                   "error": f"lost, not recorded (runs again next time): {why!r}"}
                     bar.arrived(True)
-            threads = sum(client.nthreads().values()) if pending else 0
-            ready = sum(before[k] is None or before[k] not in waiting for k in waiting)
-            bar.show(running=min(threads, ready))
+                for q in after.get(k, ()):
+                    if records[point_key(q)] is None:
+                        submit(q, value)
+            bar.show(running=min(sum(client.nthreads().values()), len(pending)) if pending else 0)
     except KeyboardInterrupt:
         bar.note("interrupted: the finished points are kept; run the same map again to go on")
         raise
@@ -453,10 +499,14 @@ def _distributed(*names):
 def local_cluster(workers: int):
     """A Dask cluster of ``workers`` single-threaded processes on this machine (no
     dashboard; its HTTP endpoint on a free port). Dask holds each worker's BLAS and OpenMP
-    to one thread, so two workers on two cores do not oversubscribe them."""
+    to one thread, so two workers on two cores do not oversubscribe them. The scheduler
+    hands a worker its next point only when it is free (a worker saturation of 1), so any
+    free worker takes the next ready point, of whichever chain."""
     LocalCluster, = _distributed("LocalCluster")
-    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                        scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
+    import dask
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
 
 
 class _Progress:

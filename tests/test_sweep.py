@@ -176,6 +176,26 @@ def test_chains_in_order_and_resumed_from_saved_state(cluster, tmp_path):
 
 
 
+def test_chains_outward_from_a_start(cluster, tmp_path):
+    """chains=(axis, start): the start first, then each side from its neighbour nearer the
+    start; a missing point reruns from its saved neighbour; a start off the axis is refused."""
+    log, grid = tmp_path / "calls.log", {"step": [1, 2, 3, 4], "rate": [1.0, 10.0]}
+    fn = lambda step, rate, previous=None: accumulate(step, rate, previous, str(log))  # noqa: E731
+    table = ph.sweep(fn, grid, out=tmp_path / "map", chains=("step", 3),
+                     scheduler=cluster.scheduler_address, progress=False)
+    for rate in grid["rate"]:
+        assert [r["total"] for r in table.where(rate=rate)] == [rate * s for s in (6, 5, 3, 7)]
+        assert [r["from_previous"] for r in table.where(rate=rate)] == [True, True, False, True]
+    shutil.rmtree(tmp_path / "map" / point_key({"step": 2, "rate": 10.0}))
+    n = len(logged(log))
+    again = ph.sweep(fn, grid, out=tmp_path / "map", chains=("step", 3),
+                     scheduler=cluster.scheduler_address, progress=False)
+    assert logged(log)[n:] == [(2, 10.0)]
+    assert again.rows == [dict(r, wall_s=a["wall_s"]) for r, a in zip(table.rows, again.rows)]
+    with pytest.raises(ValueError, match=r"the start 5 is not a value of 'step'"):
+        ph.sweep(fn, grid, out=tmp_path / "bad", chains=("step", 5), progress=False)
+
+
 def test_longest_chain_starts_first(tmp_path):
     """The chain with the most points to run starts first, wherever it is on the grid (a
     map of more chains than workers then ends soonest)."""
