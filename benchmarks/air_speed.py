@@ -11,6 +11,12 @@ defaults a user gets (method "auto") and with ``compile=True`` (C compiled from 
 cached on disk; the first, compiling call is not timed), and a row gives the fastest. The
 ratio air / vacuum in each column is the cost of the port (the target: at most 2).
 
+Where the steps go in still air (``still_air_steps_vs_eps``): the integrator's steps at one
+tolerance as the regularisation speed ``eps`` of :class:`phocp.aero.Air` grows from 1e-3 m/s
+(the default) past the wing tips' peak speed (0.25 m/s): drag ``q u`` with
+``q = sqrt(u^2 + eps^2)`` turns from quadratic, whose reversing stroke forces every odd
+harmonic of the flapping, into linear, a single harmonic, and the steps fall to the vacuum's.
+
     python benchmarks/air_speed.py [--repeat 5] [--out results/benchmarks/air_speed.json] [--quick]
 """
 from __future__ import annotations
@@ -36,6 +42,7 @@ LADDER = 10.0 ** -np.arange(5.0, 13.5, 0.5)
 STRIPS, WINDS = 8, (0.0, 5.0)
 COLUMNS = {"default": None, "compiled": True}   # simulate's own default, and compile=True
 ATOL_RATIOS = (1e-2, 1e-4, 1e-6)                # atol = rtol * ratio: the states' scales differ
+EPS_M_S, EPS_RTOL = (1e-3, 0.05, 0.25, 1.0, 10.0), 3.16e-8
 
 
 def model(wind: float | None) -> ph.Model:
@@ -55,6 +62,17 @@ def error(res) -> float:
     20 s, and the integrated work's error is relative to that)."""
     scale = max(np.abs(res.kinetic()).max(), np.abs(res.work()).max())
     return float(np.abs(res.energy_balance()).max() / scale)
+
+
+def steps_vs_eps(t_final: float) -> dict:
+    """Steps at ``EPS_RTOL`` in vacuum and in still air for each ``eps`` (m/s)."""
+    def steps(m):
+        res = ph.simulate(m, t_final, dt=0.01, rtol=EPS_RTOL, atol=EPS_RTOL * 1e-4, progress=False)
+        return res.meta["steps"]
+    out = {"rtol": EPS_RTOL, "vacuum": steps(model(None))}
+    for eps in EPS_M_S:
+        out[f"eps {eps:g} m/s"] = steps(model(0.0).air(aero.Air(1.225, eps=eps)))
+    return out
 
 
 def run(system, tol, t_final, compile=None):
@@ -117,13 +135,16 @@ def main(argv=None) -> dict:
     out = {"model": "base_flapping, zero gravity, 20 s, outputs every 0.01 s", "strips_per_wing": STRIPS,
            "coefficients": "ThinAirfoil(aspect_ratio=5)", "t_final": t_final,
            "repeat": repeat, "atol_ratios": ATOL_RATIOS, "assemble_s": assemble_s, "rows": rows,
-           "states": {k: len(s.x_names) for k, s in systems.items()}}
+           "states": {k: len(s.x_names) for k, s in systems.items()},
+           "still_air_steps_vs_eps": steps_vs_eps(t_final)}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     for r in rows:
         print(f"target {r['target']:.0e} {r['model']:>18} {r['run']:>8}: {r['wall_s_median'] * 1e3:7.1f} ms "
               f"(rtol {r['rtol']:.1e}, atol {r['atol']:.0e}, error {r['error']:.0e})"
               + (f", x{r['over_vacuum']:.2f} of vacuum" if "over_vacuum" in r else ""))
+    print("still air, steps at rtol %g: " % EPS_RTOL + ", ".join(
+        f"{k} {v}" for k, v in out["still_air_steps_vs_eps"].items() if k != "rtol"))
     print(f"wrote {args.out}")
     return out
 

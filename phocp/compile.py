@@ -109,11 +109,12 @@ def compile_seconds(f: ca.Function, derivatives: bool = False) -> float:
     return COMPILE_START_S + COMPILE_PER_INSTRUCTION_S * f.n_instructions() * copies
 
 
-def evaluate(f: ca.Function, *args) -> list[np.ndarray]:
+def evaluate(f: ca.Function, *args, stats: dict | None = None) -> list[np.ndarray]:
     """``f`` (dense inputs and outputs) on numpy arrays through CasADi's buffer interface,
     which writes the results straight into numpy memory. Each argument and result is the
     transpose of CasADi's column-major matrix: a C-ordered ``(columns, rows)`` array, so a
-    function mapped over N samples takes and returns ``(N, size)`` arrays."""
+    function mapped over N samples takes and returns ``(N, size)`` arrays. ``stats``: a dict
+    to update with the call's statistics (an integrator's steps, say)."""
     buf, trigger = f.buffer()
     keep = [np.ascontiguousarray(np.reshape(a, f.size_in(i)[::-1]), dtype=float)
             for i, a in enumerate(args)]
@@ -125,4 +126,6 @@ def evaluate(f: ca.Function, *args) -> list[np.ndarray]:
         if o.size:
             buf.set_res(i, memoryview(o))
     trigger()
+    if stats is not None:
+        stats.update(buf.stats())
     return outs

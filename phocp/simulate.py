@@ -221,8 +221,9 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     the model's functions (:mod:`phocp.compile`; cached on disk, so only the first run of a
     model pays for the compiler): True, False, or "auto" (the module docstring says when).
 
-    Raises :class:`SimulationError` (the result so far in ``.result``) when the integrator
-    fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
+    The result's ``meta`` records the settings the run used and ``meta["steps"]``, the
+    integrator's steps over the run. Raises :class:`SimulationError` (the result so far in
+    ``.result``) when the integrator fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
     """
     if isinstance(system, Model):
         system = assemble(system)
@@ -258,10 +259,10 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     meta = {"model": system.name, "phocp_version": __version__, "method": method,
             "compile": requested, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
-            "max_steps": max_steps, "x_names": system.x_names, "z_names": system.z_names,
+            "max_steps": max_steps, "steps": 0, "x_names": system.x_names, "z_names": system.z_names,
             "model_description": _cached(system, ("describe",), True, system.model.describe)}
     start = time.perf_counter()
-    k, error = 0, None
+    k, error, stats = 0, None, {}
     if x.size == 0:  # nothing moves: the outputs are the same at every time
         xs, k = [np.zeros((n + 1, 0))], n
     else:
@@ -273,7 +274,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
                                                         opts, u_of, compile, cache)
             try:
                 z0 = system.consistent_z(grid[k], x, u_of(grid[k])) if method == "idas" else []
-                xf = evaluate(Fk, x, z0, grid[k])[0]
+                xf = evaluate(Fk, x, z0, grid[k], stats=stats)[0]
             except RuntimeError as exc:
                 if m == 1:
                     error = exc
@@ -284,6 +285,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             xs = [xf] if k == 0 else xs + [xf[1:]]  # xf starts at the segment's start
             x = xf[-1]
             k += m
+            meta["steps"] += int(stats.get("nsteps", 0))
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
         res = _collect(system, grid[:k + 1], xs, u_of, meta, start, f"interrupted at t = {grid[k]:g}",

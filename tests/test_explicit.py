@@ -63,3 +63,14 @@ def test_flexible_wing_runs_with_cvodes_and_agrees_with_idas():
     assert np.allclose(a.pose("wL3"), b.pose("wL3"), atol=1e-6)
     assert np.max(np.abs(a.energy_balance())) < 1e-8 * np.max(a.kinetic())
     assert_momentum_balance(a, m, 1e-8)
+
+
+def test_result_counts_the_integrators_steps_over_every_segment():
+    """meta["steps"]: the steps of the whole run, summed over its segments (a run cut in four
+    takes about as many as one in a piece), more at a tighter tolerance."""
+    m = flexible_wing(2)
+    whole = ph.simulate(m, 1.0, 0.01, rtol=1e-8, compile=False)
+    cut = ph.simulate(m, 1.0, 0.01, rtol=1e-8, segment=0.25, compile=False)
+    tight = ph.simulate(m, 1.0, 0.01, rtol=1e-11, compile=False)
+    assert 0 < whole.meta["steps"] < tight.meta["steps"]
+    assert 0.9 < cut.meta["steps"] / whole.meta["steps"] < 1.5
