@@ -1,8 +1,11 @@
 """Flexible wings: time at a fixed error for N = 16, 32, 64 sections per side, the ratio per
 doubling of N, and where the time goes.
 
-Two families (``models.py``), both simulated with the defaults a user gets, uncompiled
-(``phocp.simulate``, method "auto"):
+Two families (``models.py``), both simulated uncompiled (``phocp.simulate``) with two
+methods each: the dense form's (the explicit ODE, as method "auto" took it before the sparse
+form: CVODES Adams for flex_N, BDF for beam_N) and ``"idas-sparse"`` (IDAS on
+:meth:`phocp.System.sparse`, every link's twist, twist rate and joint wrench an algebraic
+unknown, CSparse's LU); each row records which of them "auto" now takes:
 
 - ``flex_N``, compare.py's: every mode of the chain below 7.3 Hz, the lowest ones softening
   like 1/N^2, so each N is a limper wing. Not stiff: "auto" takes CVODES Adams with its
@@ -10,16 +13,16 @@ Two families (``models.py``), both simulated with the defaults a user gets, unco
 - ``beam_N``: the chain as a lumped cantilever beam (``models.beam``), whose modes converge
   as N grows while the highest grows like N^2: stiff, "auto" takes CVODES BDF with Newton.
 
-For each family and N: the loosest rtol on compare.py's grid (10^(-k/2), atol = rtol 1e-4)
+For each family, method and N: the loosest rtol on compare.py's grid (10^(-k/2), atol = rtol 1e-4)
 whose error is under ``--target`` (compare.py's error: the energy balance over the peak
 kinetic energy and the total momentum's drift over the momentum the body exchanges, both
 scales from the run itself), found by walking from the previous N's answer; then the median
-wall time of ``--repeat`` runs at that setting, interleaved over N. One more call of the
-integrator the run used gives its counters (steps, right-hand sides, Newton iterations,
-linear-solver set-ups, Jacobian evaluations); the right-hand side (and, for BDF, the
-Jacobian of the explicit form and the numeric factorisation of the Newton matrix) are timed
-alone. A doubling's ratio is time(2N) / time(N); its factors are the ratios of the steps and
-of the time per step.
+wall time of ``--repeat`` runs at that setting, interleaved over N and method. One more call
+of the integrator the run used gives its counters (steps, right-hand sides, Newton
+iterations, linear-solver set-ups, Jacobian evaluations); the right-hand side (and, for BDF
+and IDAS, the Jacobian and the numeric factorisation of the Newton matrix by the run's
+linear solver) are timed alone. A doubling's ratio is time(2N) / time(N); its factors are
+the ratios of the steps and of the time per step.
 
     python benchmarks/flex_scaling.py [--t-final 5] [--repeat 3] [--out results/benchmarks/flex_scaling.json]
 """
@@ -31,6 +34,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
 import argparse  # noqa: E402
+import importlib  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
@@ -50,18 +54,20 @@ import phocp as ph  # noqa: E402
 
 RTOLS = [10.0 ** (-k / 2) for k in range(10, 27)]   # 1e-5 ... 1e-13
 FAMILIES = {"flex": models.flexible, "beam": models.beam}
+METHODS = {"flex": ("cvodes", "idas-sparse"), "beam": ("cvodes-bdf", "idas-sparse")}
+SIM = importlib.import_module("phocp.simulate")   # (phocp.simulate is also the function)
 
 
 COMPILE = False   # the CasADi virtual machine: BDF's C would hold the dense Jacobian (minutes at N = 64)
 
 
-def run(sim: runners.PhocpSim, rtol: float, t_final: float, dt: float) -> runners.Run:
-    """One ``phocp.simulate`` at ``rtol`` with its defaults (method "auto"), uncompiled."""
+def run(sim: runners.PhocpSim, rtol: float, t_final: float, dt: float, method: str) -> runners.Run:
+    """One ``phocp.simulate`` at ``rtol`` by ``method``, uncompiled."""
     setting = {"rtol": rtol, "atol": rtol * 1e-4}
     t0 = time.perf_counter()
     try:
         res = ph.simulate(sim.system, t_final, dt, rtol=rtol, atol=rtol * 1e-4, progress=False,
-                          compile=COMPILE)
+                          compile=COMPILE, method=method)
     except ph.SimulationError as exc:
         return runners.Run("phocp", sim.spec.name, setting, time.perf_counter() - t0,
                            np.zeros(0), ok=False, message=str(exc)[:200])
@@ -77,14 +83,14 @@ def error(sim: runners.PhocpSim, run: runners.Run) -> float:
     return run.errors(float(np.max(run.K)), float(np.max(np.abs(run.P_body))))["error"]
 
 
-def loosest(sim, target: float, start: int, t_final: float, dt: float) -> tuple[int, dict]:
+def loosest(sim, target: float, start: int, t_final: float, dt: float, method: str) -> tuple[int, dict]:
     """Index into RTOLS of the loosest rtol whose error is under ``target``, walking from
     ``start``; and the errors seen."""
     seen = {}
 
     def ok(i):
         if i not in seen:
-            seen[i] = error(sim, run(sim, RTOLS[i], t_final, dt))
+            seen[i] = error(sim, run(sim, RTOLS[i], t_final, dt, method))
         return seen[i] <= target
     i = start
     if ok(i):
@@ -114,27 +120,51 @@ def counters(sim, method: str, rtol: float, t_final: float, dt: float) -> dict:
     n = int(round(t_final / dt)) + 1
     F = next(f for k, f in s._cache.items() if k[0] == "integrator" and k[1] == method
              and k[2] == n and dict(k[4]).get("reltol") == rtol)
+    z0 = SIM._start_z(s, method, 0.0, s.x0, np.zeros(0))
     t0 = time.perf_counter()
-    F(x0=s.x0, p=0.0)
+    F(x0=s.x0, z0=z0, p=0.0)
     call_s = time.perf_counter() - t0
     st = F.stats()
     out = {"call_s": call_s, **{k: int(st[k]) for k in ("nsteps", "nfevals", "nniters",
                                                           "nncfails", "netfails", "nlinsetups",
                                                           "n_call_jacF", "n_call_jtimesF")
                                 if k in st}}
-    e = s.explicit()
-    f = ca.Function("f", [e["t"], e["x"], e["u"]], [e["ode"]])
     x = s.x0
-    out["rhs_us"] = 1e6 * _median_time(f, 0.0, x, [])
-    if method == "cvodes-bdf":
+    if method == "idas-sparse":   # the DAE's residual, its Jacobian in x and z, CSparse's LU
+        e = s.sparse()
+        y, r = ca.vertcat(e["x"], e["z"]), ca.vertcat(e["ode"], e["alg"])
+        f = ca.Function("f", [e["t"], e["x"], e["z"], e["u"]], [r])
+        J = ca.Function("J", [e["t"], e["x"], e["z"], e["u"]], [ca.jacobian(r, y)])
+        args, solver = (0.0, x, z0, []), "csparse"
+        shift = ca.diag(ca.vertcat(ca.DM.ones(x.size), ca.DM.zeros(z0.size)))
+    else:
+        e = s.explicit()
+        f = ca.Function("f", [e["t"], e["x"], e["u"]], [e["ode"]])
         J = ca.Function("J", [e["t"], e["x"], e["u"]], [ca.jacobian(e["ode"], e["x"])])
-        out["jacobian_ms"] = 1e3 * _median_time(J, 0.0, x, [], repeat=5)
-        A = ca.DM.eye(x.size) - 1e-3 * J(0.0, x, [])   # the Newton matrix's pattern
-        lin = ca.Linsol("lin", "qr", A.sparsity())   # CVODES's default linear solver here
+        args, solver, shift = (0.0, x, []), "qr", ca.DM.eye(x.size)   # CVODES's default here
+    out["rhs_us"] = 1e6 * _median_time(f, *args)
+    if method != "cvodes":
+        out["jacobian_ms"] = 1e3 * _median_time(J, *args, repeat=5)
+        Jv = J(*args)
+        A = 1e3 * shift - Jv + ca.DM(Jv.sparsity(), 0.0)   # the Newton matrix's pattern
+        lin = ca.Linsol("lin", solver, A.sparsity())
         lin.sfact(A)                                  # once; each Newton set-up refactors
         out["factor_ms"] = 1e3 * _median_time(lin.nfact, A, repeat=5)
         out["jacobian_nnz"] = int(A.nnz())
     return out
+
+
+def auto(sim) -> str:
+    """The method ``simulate(method="auto")`` takes for the model."""
+    return SIM._auto_method(sim.system, sim.system.x0, np.zeros(0))
+
+
+def doublings(rows: list) -> list:
+    """Each doubling of N: the ratios of time, steps, time per step, right-hand side, rtol."""
+    return [{"from": a["N"], "to": b["N"], "time": b["wall_s"] / a["wall_s"],
+             "steps": b["nsteps"] / a["nsteps"], "per_step": b["per_step_ms"] / a["per_step_ms"],
+             "rhs": b["rhs_us"] / a["rhs_us"], "rtol": b["rtol"] / a["rtol"]}
+            for a, b in zip(rows, rows[1:]) if b["N"] == 2 * a["N"]]
 
 
 def main(argv=None) -> dict:
@@ -155,42 +185,42 @@ def main(argv=None) -> dict:
               "versions": {"phocp": ph.__version__, "casadi": ca.__version__},
               "families": {}}
     for fam in args.families:
-        sims, rows, guess = {}, [], RTOLS.index(1e-7)
-        for n in args.ns:
-            t0 = time.perf_counter()
-            sim = sims[n] = runners.PhocpSim(FAMILIES[fam](n))
-            setup = time.perf_counter() - t0
-            i, seen = loosest(sim, args.target, guess, args.t_final, args.dt)
-            guess = i
-            r = run(sim, RTOLS[i], args.t_final, args.dt)
-            rows.append({"model": sim.spec.name, "N": n, "states": int(sim.system.x0.size),
-                         "assemble_s": setup, "rtol": RTOLS[i], "method": r.setting["method"],
-                         "error": error(sim, r), "errors_seen": seen})
-            print(f"{sim.spec.name}: {r.setting['method']} rtol {RTOLS[i]:.1e} "
-                  f"error {rows[-1]['error']:.1e} (seen {seen})", flush=True)
-        times = {n: [] for n in args.ns}
-        for _ in range(args.repeat):
-            for row in rows:
-                r = run(sims[row["N"]], row["rtol"], args.t_final, args.dt)
-                times[row["N"]].append(r.wall_s)
-        for row in rows:
-            row["wall_s"] = float(np.median(times[row["N"]]))
-            row["wall_s_all"] = times[row["N"]]
+        sims = {n: runners.PhocpSim(FAMILIES[fam](n)) for n in args.ns}
+        rows = {method: [] for method in METHODS[fam]}
+        for method in METHODS[fam]:
+            guess = RTOLS.index(1e-7)
+            for n, sim in sims.items():
+                i, seen = loosest(sim, args.target, guess, args.t_final, args.dt, method)
+                guess = i
+                r = run(sim, RTOLS[i], args.t_final, args.dt, method)
+                rows[method].append({"model": sim.spec.name, "N": n, "states": int(sim.system.x0.size),
+                                     "assemble_s": sim.setup_s, "rtol": RTOLS[i], "method": method,
+                                     "auto_takes": auto(sim), "error": error(sim, r), "errors_seen": seen})
+                print(f"{sim.spec.name}: {method} rtol {RTOLS[i]:.1e} "
+                      f"error {rows[method][-1]['error']:.1e} (seen {seen})", flush=True)
+        everything = [row for method in rows for row in rows[method]]
+        times = {id(row): [] for row in everything}
+        for _ in range(args.repeat):   # interleaved over N and method
+            for row in everything:
+                times[id(row)].append(run(sims[row["N"]], row["rtol"], args.t_final, args.dt,
+                                          row["method"]).wall_s)
+        for row in everything:
+            row["wall_s"] = float(np.median(times[id(row)]))
+            row["wall_s_all"] = times[id(row)]
             row.update(counters(sims[row["N"]], row["method"], row["rtol"], args.t_final, args.dt))
             row["per_step_ms"] = 1e3 * row["wall_s"] / row["nsteps"]
-        doublings = []
-        for a, b in zip(rows, rows[1:]):
-            if b["N"] == 2 * a["N"]:
-                doublings.append({"from": a["N"], "to": b["N"], "time": b["wall_s"] / a["wall_s"],
-                                  "steps": b["nsteps"] / a["nsteps"],
-                                  "per_step": b["per_step_ms"] / a["per_step_ms"],
-                                  "rhs": b["rhs_us"] / a["rhs_us"],
-                                  "rtol": b["rtol"] / a["rtol"]})
-        result["families"][fam] = {"rows": rows, "doublings": doublings}
-        for d in doublings:
-            print(f"{fam} N {d['from']} -> {d['to']}: time x{d['time']:.2f} = steps x{d['steps']:.2f}"
-                  f" * per step x{d['per_step']:.2f} (right-hand side x{d['rhs']:.2f}; rtol x{d['rtol']:.2g})",
-                  flush=True)
+        result["families"][fam] = {"methods": {m: {"rows": rows[m], "doublings": doublings(rows[m])}
+                                               for m in rows}}
+        dense, sparse = (rows[m] for m in METHODS[fam])
+        result["families"][fam]["sparse_over_dense"] = {
+            row["N"]: b["wall_s"] / row["wall_s"] for row, b in zip(dense, sparse)}
+        for m in rows:
+            for d in result["families"][fam]["methods"][m]["doublings"]:
+                print(f"{fam} {m} N {d['from']} -> {d['to']}: time x{d['time']:.2f} = steps x{d['steps']:.2f}"
+                      f" * per step x{d['per_step']:.2f} (right-hand side x{d['rhs']:.2f}; rtol x{d['rtol']:.2g})",
+                      flush=True)
+        print(f"{fam}: idas-sparse time / {METHODS[fam][0]} time by N: "
+              f"{result['families'][fam]['sparse_over_dense']}", flush=True)
     result["machine"]["load_after"] = os.getloadavg()
     result["total_s"] = time.perf_counter() - t_start
     out = Path(args.out)

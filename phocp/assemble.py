@@ -20,6 +20,11 @@ unknowns ``z`` (the root's twist rate, the unprescribed joints' accelerations) w
 composite inertia as Jacobian, symmetric positive definite when every unknown DOF moves
 mass: the DAE has index one. No derivative is taken numerically: prescribed rates are
 differentiated symbolically, and the twist rates are algebraic unknowns.
+
+The same passes, run once more, give the sparse form (:meth:`System.sparse`): each moving
+link's twist, twist rate and wrench (and pose, where gravity, wrenches or the air act) an
+unknown of its own, defined by its line of the passes as a residual, so that each residual
+couples a link with its parent and children only and the Newton matrix is block-sparse.
 """
 from __future__ import annotations
 
@@ -142,6 +147,7 @@ class System:
     u_names: list[str] = field(default_factory=list)
     z_explicit: ca.SX | None = field(default=None, repr=False)
     _explicit: dict | None = field(default=None, repr=False)
+    _local: list = field(default_factory=list, repr=False)  # (label, expression): System.sparse's z
     _cache: dict = field(default_factory=dict, repr=False)  # built functions, by use
 
     @property
@@ -163,6 +169,28 @@ class System:
                               "z_of": ca.Function("z_of", [d["t"], d["x"], d["u"]], [z],
                                                   ["t", "x", "u"], ["z"])}
         return self._explicit
+
+    def sparse(self) -> dict:
+        """The same dynamics as a larger DAE whose Jacobian is sparse (block-tridiagonal for a
+        chain): besides ``z``'s unknowns, every moving link's twist, twist rate and the wrench
+        its joint transmits (and its pose, when gravity, external wrenches or the air act) are
+        algebraic unknowns, each defined by one residual of the two passes, which couples
+        only a link, its parent and its children. ``{"t", "x", "z", "u", "ode", "alg",
+        "z_names", "z_of"}``, ``x`` as in :attr:`dae`; ``z_of(t, x, z, u)`` maps the dense
+        form's unknowns to these. Index one as the dense form: eliminating the new unknowns
+        link by link leaves the dense form's residuals. Built once, cached."""
+        if "sparse" not in self._cache:
+            d = _assemble(self.model, sparse=True)
+            if d["x_names"] != self.x_names:   # both forms make their states in the same order
+                raise RuntimeError(f"{self.name}: the sparse form's states differ from the dense form's")
+            e, local = self.dae, dict(self._local)
+            values = _vcat([ca.vec(local[label]) for label in d.pop("z_blocks")])
+            d["z_of"] = ca.Function("z_sparse", [e["t"], e["x"], e["z"], e["u"]], [values],
+                                    ["t", "x", "z", "u"], ["z_sparse"])
+            if d["z_of"].size1_out(0) != len(d["z_names"]):
+                raise RuntimeError(f"{self.name}: the sparse form's unknowns differ from the dense form's")
+            self._cache["sparse"] = d
+        return self._cache["sparse"]
 
     def z_of(self) -> ca.Function:
         """``Function(t, x, u) -> z`` of the explicit form."""
@@ -238,12 +266,14 @@ class System:
 
 class _Vars:
     """Collects the DAE's named symbols: states (with start values and rates), algebraic
-    unknowns and inputs, in the order they are made."""
+    unknowns and inputs, in the order they are made. ``sparse``: each link's quantities
+    passed to :meth:`link` become unknowns (:meth:`System.sparse`)."""
 
-    def __init__(self):
+    def __init__(self, sparse: bool = False):
         self.x, self.x_names, self.x0, self.rates = [], [], [], {}
         self.z, self.z_names, self.u, self.u_names = [], [], [], []
         self.z_blocks, self.motors = [], {}
+        self.sparse, self.local, self.defined = sparse, [], {}
 
     @staticmethod
     def _labels(label, size):
@@ -270,6 +300,25 @@ class _Vars:
         self.z.append(s)
         self.z_blocks.append(label)
         self.z_names += self._labels(label, s.numel())
+        self.local.append((label, s))
+
+    def link(self, label, expr):
+        """A link's pose, twist, twist rate or wrench from its recursion. Dense form: ``expr``
+        itself, recorded (so the sparse form's unknowns follow from the dense form's). Sparse
+        form: a new unknown ``s``, with ``s - expr`` among the residuals."""
+        if not self.sparse:
+            self.local.append((label, expr))
+            return expr
+        s = self.unknown(label, expr.numel())
+        self.defined[label] = s - ca.vec(expr)
+        return ca.reshape(s, expr.shape)
+
+    def pose(self, label, H):
+        """:meth:`link` for a 4 x 4 pose: its top three rows."""
+        if not self.sparse:
+            self.local.append((label, H[0:3, :]))
+            return H
+        return ca.vertcat(self.link(label, H[0:3, :]), ca.DM([[0, 0, 0, 1]]))
 
     def input(self, label, size):
         s = ca.SX.sym(label, size)
@@ -284,12 +333,19 @@ def _vcat(parts):
 
 def assemble(model: Model) -> System:
     """Build the model's DAE and output functions (the one place CasADi symbols are made)."""
+    return _assemble(model, sparse=False)
+
+
+def _assemble(model: Model, sparse: bool):
+    """:func:`assemble`; with ``sparse``, only the sparse DAE (:meth:`System.sparse`)."""
     model.validate()
     links = _links(model)
     g = float(model.gravity)
     A_grv = ca.DM([0, 0, 0, 0, 0, -g])
     t = ca.SX.sym("t")
-    v = _Vars()
+    v = _Vars(sparse)
+    # the sparse form's poses are unknowns only where the wrenches need them
+    poses = bool(g or model.wrenches or (model.atmosphere is not None and model.surfaces))
     n = len(links)
     H0w, T, Td, A = [None] * n, [None] * n, [None] * n, [None] * n
     q, qd, qdd, J, bias, dynamic = {}, {}, {}, {}, {}, set()
@@ -336,11 +392,11 @@ def assemble(model: Model) -> System:
         J[i] = ca.horzcat(*cols)
         H_pc = P @ ca.DM(L.H0)
         A[i] = lie.Ad(lie.H_inv(H_pc))
-        T[i] = A[i] @ (Tp + V)
-        Td[i] = A[i] @ (Tdp - lie.ad(V) @ Tp + Jdot_qd + J[i] @ qdd[i])
+        T[i] = v.link(f"twist:{L.name}", A[i] @ (Tp + V))
+        Td[i] = v.link(f"twist_rate:{L.name}", A[i] @ (Tdp - lie.ad(V) @ Tp + Jdot_qd + J[i] @ qdd[i]))
         # what Td would be with the parent at rest and no unknown acceleration (for the ABA)
         bias[i] = A[i] @ (-lie.ad(V) @ Tp + Jdot_qd + (0 if i in dynamic else J[i] @ qdd[i]))
-        H0w[i] = Hp @ H_pc
+        H0w[i] = v.pose(f"pose:{L.name}", Hp @ H_pc) if poses else Hp @ H_pc
 
     # backward pass: the wrench each joint supplies to its child (4.3), children first
     W = [None] * n
@@ -375,7 +431,7 @@ def assemble(model: Model) -> System:
         Wi = ca.DM(G_dyn[i]) @ Td[i] + Wi
         for c in children[i]:
             Wi += A[c].T @ W[c]
-        W[i] = Wi
+        W[i] = v.link(f"wrench:{L.name}", Wi) if i in q else Wi
 
     # residuals, joint efforts, and the power each drive books as work
     alg, effort, drive_power, potential_joint = [], {}, {}, {}
@@ -419,16 +475,22 @@ def assemble(model: Model) -> System:
         drive_power[mv["motor"].name] = booked
         stored_total += motor_outs[mv["motor"].name]["stored"]
 
-    z_explicit = None if v.motors else _articulated(links, G_dyn, A, J, bias, own, effort, dynamic, v)
+    z_explicit = None if v.motors or sparse else _articulated(links, G_dyn, A, J, bias, own, effort,
+                                                              dynamic, v)
 
     # the power of each drive and external wrench, and the work they do on the model: one
     # state, integrated under error control (a state per drive costs steps and vector length)
     powers = {f"power/{i if isinstance(i, str) else links[i].name}": P for i, P in drive_power.items()}
     powers.update({f"power_ext/{b}": sum(Ps) for b, Ps in ext_power.items()})
     powers.update(air["powers"])
-    work = v.state("work:total", 1, 0.0, sum(powers.values(), ca.SX(0))) if powers else ca.SX(0)
+    rate = ca.SX(0)
+    for key, P in powers.items():   # partial sums: in the sparse form, each couples one power
+        rate = v.link(f"power_sum:{key}", rate + P)
+    work = v.state("work:total", 1, 0.0, rate) if powers else ca.SX(0)
 
     x = ca.vertcat(*[s for _, s in v.x])
+    if sparse:
+        return _sparse_dae(links, t, x, _vcat(v.u), [v.rates[label] for label, _ in v.x], alg, v)
     z, u, alg = _vcat(v.z), _vcat(v.u), _vcat(alg)
     if air["lag"]:  # a steady start: each lag state at the circulation of the start state
         start = ca.Function("circulation", [t, x], [ca.vertcat(*[c for _, c in air["lag"]])])
@@ -492,7 +554,37 @@ def assemble(model: Model) -> System:
     residual_jac = ca.Function("residual_jac", [t, x, u], [M, b], ["t", "x", "u"], ["M", "b"])
     return System(model, links, dae, v.x_names, v.z_names, np.array(v.x0, float), outputs,
                   layout, residual_jac, [links[i].name for i in user],
-                  [links[i].name for i in q], v.u_names, z_explicit)
+                  [links[i].name for i in q], v.u_names, z_explicit, _local=v.local)
+
+
+_SPARSE_RANK = {"wrench": 0, "twist_rate": 1, "twist": 2, "pose": 3, "qddot": 4}
+
+
+def _sparse_dae(links, t, x, u, rates, alg, v: _Vars) -> dict:
+    """The sparse form's DAE: each unknown beside the residual that defines it (a link's
+    recursion, a joint's or the free parent's balance, a motor's), ordered so that Gaussian
+    elimination in that order fills in nothing beyond a link's parent: the power sums (the
+    last first), then the links, children first (each link's wrench, twist rate, twist, pose,
+    acceleration), then the motors."""
+    defined = dict(zip([label for label in v.z_blocks if label not in v.defined], alg))
+    if len(defined) + len(v.defined) != len(v.z_blocks):
+        raise RuntimeError(f"sparse form: {len(defined) + len(v.defined)} residuals for "
+                           f"{len(v.z_blocks)} unknowns")
+    defined.update(v.defined)
+    index = {L.name: i for i, L in enumerate(links)}
+
+    def key(k):
+        kind, name = v.z_blocks[k].split(":", 1)
+        if kind == "power_sum":
+            return (0, -k, 0)
+        if kind in _SPARSE_RANK and name in index:
+            return (1, -index[name], _SPARSE_RANK[kind])
+        return (2, k, 0)
+    order = sorted(range(len(v.z_blocks)), key=key)
+    names = [v._labels(v.z_blocks[k], v.z[k].numel()) for k in order]
+    return {"t": t, "x": x, "z": _vcat([v.z[k] for k in order]), "u": u, "ode": ca.vertcat(*rates),
+            "alg": _vcat([defined[v.z_blocks[k]] for k in order]), "x_names": v.x_names,
+            "z_names": [n for block in names for n in block], "z_blocks": [v.z_blocks[k] for k in order]}
 
 
 def _articulated(links, G_dyn, A, J, bias, own, effort, dynamic, v: _Vars):

@@ -12,11 +12,18 @@ Two integrators, one set of equations (the two passes of :mod:`phocp.assemble`):
   fixed-point corrector, which suit these non-stiff models best (no Jacobian: 3-4 times
   faster than Newton's corrector on the flexible wings at the same accuracy);
 - ``"cvodes-bdf"``: the same with BDF and Newton, for stiff models (chains of stiff
-  spring-damper joints).
+  spring-damper joints). Its Newton matrix is the explicit form's Jacobian, dense (every
+  joint's acceleration depends on every other), so each set-up costs O(n^2) to evaluate
+  and O(n^3) to factorise in the number of bodies;
+- ``"idas-sparse"``: IDAS on the sparse form (:meth:`System.sparse`: every link's twist,
+  twist rate and joint wrench an unknown, each defined by its residual of the two passes),
+  whose Newton matrix is block-sparse and, in the order the form gives it, factorised by
+  CSparse's LU with no fill beyond a link's parent: O(n) per set-up.
 
 ``method="auto"`` takes CVODES whenever the explicit form is cheap (the articulated-body
 recursion for any tree whose drives are not motors, or few unknowns), with BDF when the
-model is stiff (a fast mode at the start, see :data:`STIFF_RATE`), and IDAS otherwise.
+model is stiff (a fast mode at the start, see :data:`STIFF_RATE`), on the sparse form
+when it then has more than :data:`SPARSE_UNKNOWNS` unknowns, and IDAS otherwise.
 The horizon is integrated in segments by one integrator whose time is shifted by a
 parameter; each segment starts from consistent algebraic values (one linear solve), and
 what the finished segments computed is kept if a later one fails or the user interrupts
@@ -75,17 +82,20 @@ def _positive(name: str, value) -> float:
     return float(value)
 
 
-METHODS = ("auto", "idas", "cvodes", "cvodes-bdf")
+METHODS = ("auto", "idas", "cvodes", "cvodes-bdf", "idas-sparse")
 
 
 ATOL_DEFAULT, ATOL_PER_RTOL = 1e-10, 1e-2   # atol when not given: min(1e-10, rtol / 100)
 STIFF_RATE = 500.0  # 1/s: eigenvalue magnitude above which "auto" takes BDF over Adams
+SPARSE_UNKNOWNS = 24  # a stiff model with more unknowns than this: "auto" takes "idas-sparse"
 
 
 def _auto_method(system: System, x0, u0) -> str:
     """CVODES on the explicit form where it is cheap (the articulated-body recursion, or few
     unknowns), IDAS on the DAE otherwise; Adams unless the ODE's Jacobian at the start has an
-    eigenvalue beyond ``STIFF_RATE`` (a stiff spring chain), where BDF takes far fewer steps."""
+    eigenvalue beyond ``STIFF_RATE`` (a stiff spring chain), where BDF takes far fewer steps:
+    on the explicit form, or with more than ``SPARSE_UNKNOWNS`` unknowns on the sparse form,
+    whose Newton steps cost O(n) where the explicit form's dense Jacobian costs O(n^2) to O(n^3)."""
     if system.z_explicit is None and len(system.z_names) > 24:
         return "idas"
     e = system.explicit()
@@ -103,7 +113,9 @@ def _auto_method(system: System, x0, u0) -> str:
         if not np.all(np.isfinite(w)) or growth[-1] == 0:
             return "cvodes"
     rate = np.exp(np.mean(np.log(growth[10:])))
-    return "cvodes-bdf" if rate > STIFF_RATE else "cvodes"
+    if rate <= STIFF_RATE:
+        return "cvodes"
+    return "idas-sparse" if len(system.z_names) > SPARSE_UNKNOWNS else "cvodes-bdf"
 
 
 def _input_signal(system: System, inputs) -> ca.Function:
@@ -150,11 +162,12 @@ def _dynamics(system: System, method: str, u_of: ca.Function, cache: bool) -> ca
     time shifted by the parameter ``t_offset``; kept when ``cache``."""
     def build():
         offset, tau = ca.SX.sym("t_offset"), ca.SX.sym("tau")
-        d = system.dae if method == "idas" else system.explicit()
-        exprs = [d["ode"], d["alg"]] if method == "idas" else [d["ode"]]
+        implicit = method.startswith("idas")
+        d = {"idas": system.dae, "idas-sparse": system.sparse()}.get(method) or system.explicit()
+        exprs = [d["ode"], d["alg"]] if implicit else [d["ode"]]
         exprs = ca.substitute(exprs, [d["t"], d["u"]], [tau + offset, u_of(tau + offset)])
-        z = d["z"] if method == "idas" else ca.SX(0, 1)
-        alg = exprs[1] if method == "idas" else ca.SX(0, 1)
+        z = d["z"] if implicit else ca.SX(0, 1)
+        alg = exprs[1] if implicit else ca.SX(0, 1)
         return ca.Function("dynamics", [tau, d["x"], z, offset, ca.SX(0, 1)],
                            [exprs[0], alg, ca.SX(0, 1), ca.SX(0, 1)], ca.dyn_in(), ca.dyn_out())
     return _cached(system, ("dynamics", method), cache, build)
@@ -190,10 +203,16 @@ def _build_integrator(system, method, grid, opts, u_of, compile, cache=False) ->
     dae = _dynamics(system, method, u_of, cache)
     if compile:
         dae = compiled(dae, stand_in=method == "cvodes")
-    if method == "idas":
+    if method.startswith("idas"):
         # the accelerations z follow from x (index 1); leaving them out of the error test
         # keeps IDAS from chasing their extrapolation error (hundreds of times fewer steps)
         opts = dict(opts, calc_ic=True, suppress_algebraic=True)
+        if method == "idas-sparse":
+            # CSparse's LU in the DAE's order, which fills in nothing beyond a link's parent
+            # (System.sparse); IDACalcIC told the first output time is the first sample (by
+            # default the segment's end, too long a step for its Newton iteration on a
+            # stiff chain: it fails to converge)
+            opts = dict(opts, linear_solver="csparse", first_time=float(grid[1]))
     elif method == "cvodes":  # Adams for non-stiff dynamics: fixed-point corrector, no Jacobian
         opts = dict(opts, linear_multistep_method="adams", nonlinear_solver_iteration="functional")
     else:
@@ -210,8 +229,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
 
     ``rtol``/``atol``: the integrator's tolerances; ``atol`` defaults to ``min(1e-10,
     rtol/100)``, so that a tighter rtol is not capped by a fixed atol on small states
-    (:data:`ATOL_PER_RTOL`). ``method``: "auto", "idas", "cvodes" or
-    "cvodes-bdf" (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
+    (:data:`ATOL_PER_RTOL`). ``method``: "auto", "idas", "cvodes",
+    "cvodes-bdf" or "idas-sparse" (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
     seconds of model time integrated between saves of what is done (restarts cost a little
     accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
     when the run takes over a second). ``x0``: a start state in the order of
@@ -273,7 +292,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             Fk = F if m == per else _shifted_integrator(system, method, grid[k:k + m + 1] - grid[k],
                                                         opts, u_of, compile, cache)
             try:
-                z0 = system.consistent_z(grid[k], x, u_of(grid[k])) if method == "idas" else []
+                z0 = _start_z(system, method, grid[k], x, u_of(grid[k]))
                 xf = evaluate(Fk, x, z0, grid[k], stats=stats)[0]
             except RuntimeError as exc:
                 if m == 1:
@@ -305,6 +324,14 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             f"states' scale (atol below the smallest meaningful state), or a larger max_steps "
             f"(now {max_steps}).", res, grid[k])
     return res
+
+
+def _start_z(system: System, method: str, t: float, x, u) -> np.ndarray | list:
+    """The algebraic unknowns IDAS starts a segment from: consistent at (t, x, u)."""
+    if not method.startswith("idas"):
+        return []
+    z = system.consistent_z(t, x, u)
+    return z if method == "idas" else np.array(system.sparse()["z_of"](t, x, z, u)).reshape(-1)
 
 
 def _diagnose(system: System, t: float, t_next: float, x, u_of) -> str:
