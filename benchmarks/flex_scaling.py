@@ -21,7 +21,7 @@ wall time of ``--repeat`` runs at that setting, interleaved over N and method. O
 of the integrator the run used gives its counters (steps, right-hand sides, Newton
 iterations, linear-solver set-ups, Jacobian evaluations); the right-hand side (and, for BDF
 and IDAS, the Jacobian and the numeric factorisation of the Newton matrix by the run's
-linear solver) are timed alone. A doubling's ratio is time(2N) / time(N); its factors are
+linear solver) are timed alone, each function evaluated ``MAPPED`` times in one call. A doubling's ratio is time(2N) / time(N); its factors are
 the ratios of the steps and of the time per step.
 
     python benchmarks/flex_scaling.py [--t-final 5] [--repeat 3] [--out results/benchmarks/flex_scaling.json]
@@ -113,6 +113,16 @@ def _median_time(fn, *args, repeat: int = 50) -> float:
     return float(np.median(times))
 
 
+MAPPED = 100   # evaluations per timed call of a CasADi function, so Python's call cost drops out
+
+
+def _evaluation_time(f: ca.Function, *args, repeat: int = 10) -> float:
+    """Seconds per evaluation of ``f`` at ``args``, timed as ``f.map(MAPPED)`` (as the
+    integrator calls it, without Python's overhead per call)."""
+    tiled = [np.tile(np.reshape(np.asarray(a, float), (-1, 1)), (1, MAPPED)) for a in args]
+    return _median_time(f.map(MAPPED), *tiled, repeat=repeat) / MAPPED
+
+
 def counters(sim, method: str, rtol: float, t_final: float, dt: float) -> dict:
     """The integrator the last run at ``rtol`` used (kept in the system), called once more
     for its counters; and the cost of one right-hand side (and Jacobian) of the explicit form."""
@@ -142,9 +152,9 @@ def counters(sim, method: str, rtol: float, t_final: float, dt: float) -> dict:
         f = ca.Function("f", [e["t"], e["x"], e["u"]], [e["ode"]])
         J = ca.Function("J", [e["t"], e["x"], e["u"]], [ca.jacobian(e["ode"], e["x"])])
         args, solver, shift = (0.0, x, []), "qr", ca.DM.eye(x.size)   # CVODES's default here
-    out["rhs_us"] = 1e6 * _median_time(f, *args)
+    out["rhs_us"] = 1e6 * _evaluation_time(f, *args)
     if method != "cvodes":
-        out["jacobian_ms"] = 1e3 * _median_time(J, *args, repeat=5)
+        out["jacobian_ms"] = 1e3 * _evaluation_time(J, *args, repeat=3)
         Jv = J(*args)
         A = 1e3 * shift - Jv + ca.DM(Jv.sparsity(), 0.0)   # the Newton matrix's pattern
         lin = ca.Linsol("lin", solver, A.sparsity())
@@ -209,12 +219,20 @@ def main(argv=None) -> dict:
             row["wall_s_all"] = times[id(row)]
             row.update(counters(sims[row["N"]], row["method"], row["rtol"], args.t_final, args.dt))
             row["per_step_ms"] = 1e3 * row["wall_s"] / row["nsteps"]
+            # where the time goes: the right-hand sides, and the Newton set-ups (Jacobian and LU)
+            row["rhs_total_s"] = 1e-6 * row["rhs_us"] * row["nfevals"]
+            row["setups_total_s"] = 1e-3 * row["nlinsetups"] * (row.get("jacobian_ms", 0.0) +
+                                                                 row.get("factor_ms", 0.0))
         result["families"][fam] = {"methods": {m: {"rows": rows[m], "doublings": doublings(rows[m])}
                                                for m in rows}}
         dense, sparse = (rows[m] for m in METHODS[fam])
         result["families"][fam]["sparse_over_dense"] = {
             row["N"]: b["wall_s"] / row["wall_s"] for row, b in zip(dense, sparse)}
         for m in rows:
+            for row in rows[m]:
+                print(f"{row['model']} {m}: {row['wall_s']:.3f} s = right-hand sides "
+                      f"{row['rhs_total_s']:.3f} s + Newton set-ups {row['setups_total_s']:.3f} s + the rest",
+                      flush=True)
             for d in result["families"][fam]["methods"][m]["doublings"]:
                 print(f"{fam} {m} N {d['from']} -> {d['to']}: time x{d['time']:.2f} = steps x{d['steps']:.2f}"
                       f" * per step x{d['per_step']:.2f} (right-hand side x{d['rhs']:.2f}; rtol x{d['rtol']:.2g})",

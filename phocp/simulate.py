@@ -88,6 +88,12 @@ METHODS = ("auto", "idas", "cvodes", "cvodes-bdf", "idas-sparse")
 ATOL_DEFAULT, ATOL_PER_RTOL = 1e-10, 1e-2   # atol when not given: min(1e-10, rtol / 100)
 STIFF_RATE = 500.0  # 1/s: eigenvalue magnitude above which "auto" takes BDF over Adams
 SPARSE_UNKNOWNS = 24  # a stiff model with more unknowns than this: "auto" takes "idas-sparse"
+# s: the first output time IDACalcIC is told on the sparse form. Its Newton iteration for the
+# consistent start steps a thousandth of it and converges when that step is short against
+# the model's fastest mode: with CasADi's default, the segment's end, it failed on beam_32
+# and beam_64 at rtol 3e-9; with the first sample (0.01 s) it took 600 residuals on beam_64,
+# with 1e-6 s two on every beam and flexible wing from N = 16 to 64 (1e-8 s: 287 on beam_16)
+CALC_IC_TIME = 1e-6
 
 
 def _auto_method(system: System, x0, u0) -> str:
@@ -209,10 +215,8 @@ def _build_integrator(system, method, grid, opts, u_of, compile, cache=False) ->
         opts = dict(opts, calc_ic=True, suppress_algebraic=True)
         if method == "idas-sparse":
             # CSparse's LU in the DAE's order, which fills in nothing beyond a link's parent
-            # (System.sparse); IDACalcIC told the first output time is the first sample (by
-            # default the segment's end, too long a step for its Newton iteration on a
-            # stiff chain: it fails to converge)
-            opts = dict(opts, linear_solver="csparse", first_time=float(grid[1]))
+            # (System.sparse); IDACalcIC told the first output time is CALC_IC_TIME
+            opts = dict(opts, linear_solver="csparse", first_time=min(float(grid[1]), CALC_IC_TIME))
     elif method == "cvodes":  # Adams for non-stiff dynamics: fixed-point corrector, no Jacobian
         opts = dict(opts, linear_multistep_method="adams", nonlinear_solver_iteration="functional")
     else:

@@ -93,7 +93,7 @@ def test_the_newton_matrix_and_its_lu_in_the_given_order_grow_linearly():
 def test_idas_sparse_follows_the_dense_form_and_closes_the_balances(build, body, rates):
     """The same trajectory as CVODES on the explicit form, and the energy and momentum
     balances close, to the tolerances CVODES's own tests hold at rtol 1e-10 (measured: poses
-    3e-10 to 4e-9 apart, twists 1e-10 to 4e-8 of their peak, energy balance 5e-12 to 3e-10 of
+    6e-11 to 4e-9 apart, twists 1e-10 to 5e-8 of their peak, energy balance 1e-11 to 5e-10 of
     the peak kinetic energy). ``rates``: every passive joint's start rate."""
     m = build()
     s = ph.assemble(m)
