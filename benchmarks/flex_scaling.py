@@ -11,9 +11,11 @@ unknown, CSparse's LU); each row records which of them "auto" now takes:
   like 1/N^2, so each N is a limper wing. Not stiff: "auto" takes CVODES Adams with its
   fixed-point corrector, which solves no Newton system;
 - ``beam_N``: the chain as a lumped cantilever beam (``models.beam``), whose modes converge
-  as N grows while the highest grows like N^2: stiff, "auto" takes CVODES BDF with Newton.
+  as N grows while the highest grows like N^2: stiff, with over 24 unknowns, so "auto" takes
+  "idas-sparse" (BDF with Newton, as on the explicit form, but with an O(N) Newton matrix).
 
-For each family, method and N: the loosest rtol on compare.py's grid (10^(-k/2), atol = rtol 1e-4)
+For each family, method and N: the loosest rtol on a grid of quarter decades (10^(-k/4), atol = rtol 1e-4;
+IDAS's error is ragged in rtol, so compare.py's half decades jump by 1.5 in time)
 whose error is under ``--target`` (compare.py's error: the energy balance over the peak
 kinetic energy and the total momentum's drift over the momentum the body exchanges, both
 scales from the run itself), found by walking from the previous N's answer; then the median
@@ -52,7 +54,7 @@ import runners  # noqa: E402
 
 import phocp as ph  # noqa: E402
 
-RTOLS = [10.0 ** (-k / 2) for k in range(10, 27)]   # 1e-5 ... 1e-13
+RTOLS = [10.0 ** (-k / 4) for k in range(20, 53)]   # 1e-5 ... 1e-13, quarter decades
 FAMILIES = {"flex": models.flexible, "beam": models.beam}
 METHODS = {"flex": ("cvodes", "idas-sparse"), "beam": ("cvodes-bdf", "idas-sparse")}
 SIM = importlib.import_module("phocp.simulate")   # (phocp.simulate is also the function)
@@ -119,7 +121,7 @@ MAPPED = 100   # evaluations per timed call of a CasADi function, so Python's ca
 def _evaluation_time(f: ca.Function, *args, repeat: int = 10) -> float:
     """Seconds per evaluation of ``f`` at ``args``, timed as ``f.map(MAPPED)`` (as the
     integrator calls it, without Python's overhead per call)."""
-    tiled = [np.tile(np.reshape(np.asarray(a, float), (-1, 1)), (1, MAPPED)) for a in args]
+    tiled = [ca.DM(np.tile(np.reshape(np.asarray(a, float), (-1, 1)), (1, MAPPED))) for a in args]
     return _median_time(f.map(MAPPED), *tiled, repeat=repeat) / MAPPED
 
 
