@@ -89,19 +89,21 @@ def test_the_newton_matrix_and_its_lu_in_the_given_order_grow_linearly():
     (lambda: flexible_wing(4), "wL3", 0.0),                              # free flight, springs
     (lambda: lopsided(9.81, free=("rx", "rz", "x")), "tip", 0.0),       # test bed, gravity
     (lambda: tp.phocp_model(tp.random_tree(3, "passive")), "b5", 0.5),  # free joints, started
+    (_flapper, "wing_L", 0.0),                                           # in air, gravity
 ])
 def test_idas_sparse_follows_the_dense_form_and_closes_the_balances(build, body, rates):
     """The same trajectory as CVODES on the explicit form, and the energy and momentum
     balances close, to the tolerances CVODES's own tests hold at rtol 1e-10 (measured: poses
-    6e-11 to 4e-9 apart, twists 1e-10 to 5e-8 of their peak, energy balance 1e-11 to 5e-10 of
-    the peak kinetic energy). ``rates``: every passive joint's start rate."""
+    6e-11 to 4e-9 apart, 1e-8 of the 4 m the flapper flies; twists 1e-10 to 5e-8 of their
+    peak; energy balance 1e-11 to 2e-9 of the peak kinetic energy). ``rates``: every passive
+    joint's start rate."""
     m = build()
     s = ph.assemble(m)
     x0 = np.where([n.startswith("qdot:") for n in s.x_names], rates, s.x0)
     a, b = (ph.simulate(s, 1.0, 0.01, rtol=1e-10, atol=1e-13, method=method, x0=x0)
             for method in ("cvodes", "idas-sparse"))
     assert b.meta["method"] == "idas-sparse" and b.meta["status"] == "complete"
-    assert np.abs(a.pose(body) - b.pose(body)).max() < 1e-7
+    assert np.abs(a.pose(body) - b.pose(body)).max() < 1e-7 * max(1.0, np.abs(a.pose(body)).max())
     assert np.abs(a.twist(body) - b.twist(body)).max() < 1e-6 * max(1.0, np.abs(a.twist(body)).max())
     assert np.max(np.abs(b.energy_balance())) < 1e-8 * np.max(b.kinetic())
     assert_momentum_balance(b, m, 1e-8)
