@@ -10,9 +10,9 @@ gravity compensated). Ranges: flap +-50 deg (Colorado et al.'s robot), sweep, el
 wrist as ``_bat.RANGES_DEG``; rate limits ``RATES`` (rad/s). Start at rest, the shape (q and
 qdot) periodic, the body's yaw at the end 90 deg, horizon free. Objective: the horizon,
 plus a small penalty on the squared accelerations that makes the optimum unique.
-Direct collocation, Legendre, N = 100, degree 3; initial guess: the thesis's hand-made
-flap, sweep and tuck profiles, two wingbeats slowed to 1.6 s (so that they keep, nearly,
-to the rate limits).
+Direct collocation, Legendre, degree 3, N = 100, after N = 25 and 50 (``GRIDS``, see
+Notes); initial guess of the first: the thesis's hand-made flap, sweep and tuck profiles,
+two wingbeats slowed to 1.6 s (so that they keep, nearly, to the rate limits).
 
 Notes: with the rates at their limits the optimum is close to bang-bang in the joint
 rates; the acceleration penalty rounds its corners, so that the collocation resolves them
@@ -20,6 +20,18 @@ rates; the acceleration penalty rounds its corners, so that the collocation reso
 (``penalty_share``): a smaller weight gives a shorter time but sharper corners, which need
 more intervals. Rate limits of 10 rad/s are those of hobby servos (60 deg in 0.1 s).
 No air: the turn is inertial; the number of wing cycles is the optimiser's.
+
+Three grids: each solve starts from the last optimum moved onto its grid, primal and
+multipliers (:func:`phocp.ocp.refine`), so the N = 100 solve starts near its optimum with
+a small barrier and takes about 30 iterations (``stages`` records every solve; about
+88 + 185 + 32 in all, under half the wall time of one solve at N = 100). From the hand
+profiles, N = 100 alone took 308 iterations, about 230 of them creeping at barrier
+parameters of 1e-5 to 1e-6 with inertia corrections, to a slower local optimum (0.790 s
+against 0.747 s). N = 25 alone is too coarse a start: its rate polynomials exceed the
+limits by up to 70 % between the points where they are bounded (a 0.710 s turn), and N =
+100 from it took 338 iterations. Scaling (the probe's rates are 1/40 to 1/80 of the
+optimum's) is not the lever: with the rates scaled by their limits and the accelerations
+by rate^2 / range, N = 100 alone took 206 iterations; with the optimum's own magnitudes, 232.
 """
 from __future__ import annotations
 
@@ -39,7 +51,8 @@ YAW_DEG = 90.0
 FLAP_RANGE_DEG = 50.0
 RATES = {"flap": 10.0, "sweep": 10.0, "elbow": 10.0, "wrist": 10.0}
 HORIZON_GUESS, BEATS_GUESS = 1.6, 2
-N, DEGREE, QUICK_N = 100, 3, 20
+DEGREE = 3
+GRIDS, QUICK_GRIDS = (25, 50, 100), (10, 20)   # intervals of the solves, coarse to fine
 ACCEL_WEIGHT = 1e-7
 CONTROLS = tuple(f"{j}_{s}" for s, _ in _bat.SIDES for j in ("shoulder", "elbow", "wrist"))
 
@@ -75,29 +88,45 @@ def guess(horizon: float = HORIZON_GUESS, beats: int = BEATS_GUESS) -> dict:
     return out
 
 
+def solve_on_grids(problem: ocp.Problem, grids=GRIDS) -> tuple[ocp.Solution, list]:
+    """Solve on each grid of ``grids`` (intervals, coarse to fine), the first from the hand
+    profiles, each next from the last optimum moved onto its grid (:func:`phocp.ocp.refine`);
+    the last optimum and, per stage, its intervals, iterations, solve time and objective."""
+    sol, stages = None, []
+    for n in grids:
+        tr = problem.transcribe(ocp.DirectCollocation(N=n, degree=DEGREE), ocp.Ipopt(compiled=True, max_iter=1000))
+        sol = tr.solve(guess() if sol is None else ocp.refine(sol, tr))
+        stages.append({"N": n, "ipopt_iterations": sol.stats.iterations, "solve_time_s": sol.stats.solve_time_s,
+                       "build_time_s": sol.stats.build_time_s, "objective": sol.objective, "horizon_s": sol.horizon})
+    return sol, stages
+
+
 def headline(m: dict) -> str:
     return (f"fastest {m['achieved']:.0f} deg yaw under rate limits: {m['horizon_s']:.3f} s; IPOPT "
-            f"{m['ipopt_iterations']} iterations, verified to {m['verify_max_abs']:.0e}")
+            f"{m['ipopt_iterations']} iterations at N = {m['intervals']} "
+            f"({m['ipopt_iterations_all_stages']} on all grids), verified to {m['verify_max_abs']:.0e}")
 
 
 def main(argv=None) -> dict:
     args = report.parse_args("min_time_yaw", argv, __doc__)
     viz.use_backend(not args.no_show)
-    method = ocp.DirectCollocation(N=QUICK_N if args.quick else N, degree=DEGREE)
     _, problem = build()
     with report.Timer() as timer:
-        sol = problem.solve(method, guess=guess(), solver=ocp.Ipopt(compiled=True, max_iter=1000))
+        sol, stages = solve_on_grids(problem, QUICK_GRIDS if args.quick else GRIDS)
         metrics, v = ocp.outcome(sol)
+    method = sol.transcription.method
     res = v.result
     limits = {"shoulder": [RATES["flap"], RATES["sweep"]], "elbow": [RATES["elbow"]], "wrist": [RATES["wrist"]]}
     rate_use = max(float((np.abs(np.asarray(res.qdot(j)).reshape(len(res.t), -1)).max(axis=0)
                           / limits[j.split("_")[0]]).max()) for j in CONTROLS)
     metrics.update(horizon_s=sol.horizon, penalty_share=(sol.objective - sol.horizon) / sol.objective,
-                   rate_limit_use_max=rate_use, wall_time_s=timer.s)
+                   rate_limit_use_max=rate_use, stages=stages,
+                   ipopt_iterations_all_stages=sum(st["ipopt_iterations"] for st in stages), wall_time_s=timer.s)
     report.write_summary(args, metrics,
                          {"bat": _bat.describe(), "yaw_deg": YAW_DEG, "flap_range_deg": FLAP_RANGE_DEG,
                           "rates_rad_s": RATES, "accel_weight": ACCEL_WEIGHT},
                          {"transcription": "direct collocation, legendre", "N": method.N, "degree": DEGREE,
+                          "grids": list(QUICK_GRIDS if args.quick else GRIDS),
                           "initial_guess": f"hand profiles, {BEATS_GUESS} beats over {HORIZON_GUESS} s"})
     t = res.t
     viz.save(viz.time_plots(t, [

@@ -29,7 +29,7 @@ def test_problem_runs_quick(name, tmp_path):
 # ``python -m pytest -m slow tests/test_problems.py``). A problem left out entirely must be
 # named here with the reason.
 SLOW = {"bat_turn_map": "nine warm-started optima, ~45 s of IPOPT on a quiet machine",
-        "min_time_yaw": "a free-time optimum, ~70 s of IPOPT"}
+        "min_time_yaw": "free-time optima on three grids (N = 25, 50, 100), ~20 s of IPOPT"}
 NOT_COMPARED: dict[str, str] = {}
 STALENESS = [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n
              for n in PROBLEMS if n not in NOT_COMPARED]

@@ -18,7 +18,8 @@ problem reported at once), :mod:`~phocp.ocp.signals` (quantities by name for pat
 conditions), :mod:`~phocp.ocp.collocation` (the polynomials), :mod:`~phocp.ocp.scaling`
 (typical magnitudes from a probe), :mod:`~phocp.ocp.transcription` (the NLP),
 :mod:`~phocp.ocp.nlp` (its exact derivatives from blocks), :mod:`~phocp.ocp.solution`
-(results, guesses, verification), :mod:`~phocp.ocp.outcome` (the summary keys every problem
+(results, guesses, verification), :mod:`~phocp.ocp.refine` (an optimum moved onto a finer
+grid, primal and dual), :mod:`~phocp.ocp.outcome` (the summary keys every problem
 records, plots by interval).
 """
 from .collocation import DirectCollocation
@@ -27,10 +28,11 @@ from .problem import (Custom, EffortSquared, FinalTime, FreeTime, Orbit, Positiv
                       ProblemError, Smoothness, Term)
 from .solution import (OptimizationError, OptimizationInterrupted, Solution, SolveStats,
                        Verification, WarmStart, initial_guess, positive_work, turn)
+from .refine import refine
 from .signals import Signals
 from .transcription import Ipopt, Transcription
 
 __all__ = ["Problem", "ProblemError", "FreeTime", "DirectCollocation", "Ipopt", "Transcription",
            "Signals", "Term", "PositiveWork", "EffortSquared", "Smoothness", "FinalTime", "Custom", "Orbit",
            "Solution", "WarmStart", "SolveStats", "Verification", "OptimizationError", "OptimizationInterrupted",
-           "initial_guess", "positive_work", "turn", "outcome", "by_interval"]
+           "initial_guess", "positive_work", "turn", "outcome", "by_interval", "refine"]
