@@ -74,10 +74,10 @@ def _variables(sol: Solution, tr) -> np.ndarray:
     ends = np.maximum(tg - 0.5 * T / Nn, 0.0)   # a grid point reads the interval it ends
     for idx, t, mid in ((Ln.X, tg, ends), (Ln.Xc.reshape(Nn * d, -1), tc, middles)):
         k, s = on_coarse(t, mid)
-        basis = np.stack([lagrange_basis(tab.tau, si)[:, 0] for si in s])      # (n, d + 1)
+        basis = lagrange_basis(tab.tau, s).T                                  # (n, d + 1)
         w[idx] = np.einsum("nr,nri->ni", basis, states[k])
     k, s = on_coarse(tc, middles)
-    basis = np.stack([lagrange_basis(tab.roots, si)[:, 0] for si in s])         # (n, d)
+    basis = lagrange_basis(tab.roots, s).T                                      # (n, d)
     for name in ("Uc", "Sc"):
         Io, In = getattr(Lo, name), getattr(Ln, name)
         w[In.reshape(Nn * d, In.shape[2])] = np.einsum("nr,nri->ni", basis, w_old[Io][k])
