@@ -1,9 +1,14 @@
 """A solution on one grid as the primal-dual start of the same problem on a finer one.
 
-Solving a problem first on a coarse grid and starting the fine NLP from that optimum
-(primal and multipliers) takes IPOPT a few dozen iterations on the fine grid, where a
-cold start may spend hundreds at small barrier parameters. :func:`refine` moves an optimum
-onto another transcription of the same statement (another N; the same degree and scheme):
+Solving a problem first on a coarser grid and starting the fine NLP from that optimum
+(primal and multipliers) can spare IPOPT most of its fine-grid iterations: on
+``min_time_yaw``, N = 100 takes 32 from the N = 50 optimum against 308 from the hand
+profiles. The coarse optimum must be near the fine one: from N = 25, whose polynomials
+overshoot the rate limits by 70 % between its points, N = 100 took 338. And as with any
+warm start, which optimum IPOPT reaches, and how fast, is partly chance (from the N = 75
+optimum of the same chain, 268 iterations to a worse one). :func:`refine` moves an
+optimum onto another transcription of the same statement (another N; the same degree and
+scheme):
 
 - *variables*: the states are the coarse interval's polynomial (degree d through ``x_k``
   and its roots) evaluated at the fine grid and collocation times; algebraic unknowns,
