@@ -435,7 +435,7 @@ def _compute(fn, axes, points, chains, out, records, scheduler, workers, progres
     cluster = None
     if scheduler is None:
         n = workers or max(1, min(os.cpu_count() or 1, sum(map(_strands, todo)) if chains else n_missing))
-        cluster = local_cluster(n)
+        cluster = local_cluster(n, chained=chains is not None)
     client = Client(cluster if cluster is not None else scheduler)
     bar = _Progress(len(points), sum(r is not None for r in records.values()),
                     sum(r is not None and r["status"] == "failed" for r in records.values()), progress)
@@ -496,15 +496,18 @@ def _distributed(*names):
     return tuple(getattr(dd, n) for n in names)
 
 
-def local_cluster(workers: int):
+def local_cluster(workers: int, chained: bool = False):
     """A Dask cluster of ``workers`` single-threaded processes on this machine (no
     dashboard; its HTTP endpoint on a free port). Dask holds each worker's BLAS and OpenMP
-    to one thread, so two workers on two cores do not oversubscribe them. The scheduler
-    hands a worker its next point only when it is free (a worker saturation of 1), so any
-    free worker takes the next ready point, of whichever chain."""
+    to one thread, so two workers on two cores do not oversubscribe them. ``chained``: the
+    scheduler hands a worker its next point only when it is free (a worker saturation of
+    1), so the first free worker takes the next ready point of any chain; otherwise Dask's
+    default queues a next point on each busy worker, which saves a round trip per point
+    (about 2 ms)."""
     LocalCluster, = _distributed("LocalCluster")
     import dask
-    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0 if chained else
+                          dask.config.get("distributed.scheduler.worker-saturation")}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                             scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
 
