@@ -136,7 +136,7 @@ def main(argv=None) -> dict:
     out = {
         "problem": "bat_turn_map point", "targets_deg": list(targets), "flap_peaks_deg": list(FLAP_PEAKS_DEG),
         "N": N, "repeat": repeat,
-        "quick": args.quick, "cores": os.cpu_count(), "load_average_at_start": os.getloadavg(),
+        "quick": args.quick, "cores": os.cpu_count(), "load_average_at_end": os.getloadavg(),
         "speedup_2_workers": {name: v["speedup_2_workers"] for name, v in per_layout.items()},
         "layouts": per_layout,
         "outward_over_along_objective": [b / a for a, b in zip(along, outward)],
