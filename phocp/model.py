@@ -7,6 +7,8 @@ points up; gravity acts along -z. Nothing is checked while a model is being writ
 """
 from __future__ import annotations
 
+import inspect
+
 from dataclasses import dataclass, replace
 from typing import Callable
 
@@ -355,12 +357,17 @@ class Model:
 
     def describe(self) -> dict:
         """The model as plain numbers and names (saved with every result)."""
+        def plain(v):             # a function by its label or name, never its address
+            if isinstance(v, (list, tuple)):
+                return [plain(x) for x in v]
+            if hasattr(v, "label") or inspect.isroutine(v):
+                return getattr(v, "label", getattr(v, "__name__", "fn"))
+            return part(v) if hasattr(v, "__dict__") else v   # a part of a part (a motor's source)
+
         def part(obj):
             if obj is None:
                 return None
-            fields = {k: getattr(v, "label", v) if callable(v) else v
-                      for k, v in getattr(obj, "__dict__", {}).items()}
-            return {"type": type(obj).__name__, **fields}
+            return {"type": type(obj).__name__, **{k: plain(v) for k, v in getattr(obj, "__dict__", {}).items()}}
         return {"name": self.name, "gravity": self.gravity, "free": list(self.free),
                 "compliant": self.compliant, "compensated": list(self.compensated),
                 "lumped_compensation": self.lumped_compensation,

@@ -86,3 +86,15 @@ def test_committed_animations_are_readable_and_small():
         with Image.open(gif) as im:
             assert im.size == (640, 640) and im.n_frames >= 10, gif
         assert gif.stat().st_size < 1_000_000, gif
+
+
+def test_saved_results_name_functions_by_label_not_address():
+    """A model's description names its profiles and functions (a multi-DOF joint's list of
+    profiles too) by label: an object's memory address would make every regeneration of a
+    result differ from the committed one."""
+    from phocp.problems import bat_turn
+    desc = bat_turn.build()[0].describe()
+    import json
+    assert " at 0x" not in json.dumps(desc, default=repr)
+    stale = [str(p.relative_to(RESULTS)) for p in RESULTS.rglob("result.json") if " at 0x" in p.read_text()]
+    assert not stale, stale
