@@ -579,19 +579,18 @@ def defaults_table(results: list[dict], args) -> list[str]:
     """phocp as a user gets it (only the tolerances given) against the others, same run."""
     lines = ["", "phocp with the defaults a user gets (only rtol given: atol, method and compile "
              "left at their defaults; the settings it ran in brackets), timed in the "
-             "same interleaved runs. Last column: the hand-written model at 1e-6 over phocp's "
-             "defaults at each target (issue 16 asks for at least 1 at 1e-9).", "",
-             "| model | target | phocp defaults | Pinocchio / it | MuJoCo / it "
-             "| hand-written / it | hand-written at 1e-6 / it |", "|---|---|---|---|---|---|---|"]
+             "same interleaved runs. Issue 16's targets: at 1e-9 at least 20x Pinocchio and "
+             "50x MuJoCo, and at 1e-6 no slower than the hand-written model (at least 1x).", "",
+             "| model | target | phocp defaults | Pinocchio / it | MuJoCo / it | hand-written / it |",
+             "|---|---|---|---|---|---|"]
     for res in results:
         by = {(r["tool"], r["error_target"]): r for r in res["rows"]}
         if not any(p.get("group") == "default" for p in res["search"].get("phocp", [])):
             continue
-        hand6 = by.get(("casadi", 1e-6))
         for target in args.targets:
             d = _group_cell(by.get(("phocp", target)), "default")
             if d is None:
-                lines.append(f"| {res['spec'].name} | {target:.0e} | not reached | - | - | - | - |")
+                lines.append(f"| {res['spec'].name} | {target:.0e} | not reached | - | - | - |")
                 continue
             wall, st, err = d
 
@@ -601,8 +600,7 @@ def defaults_table(results: list[dict], args) -> list[str]:
             ran = f"{st.get('ran', '?')}{' C' if st.get('compiled') else ''}"
             lines.append(f"| {res['spec'].name} | {target:.0e} | {wall * 1e3:.1f} ms ({err:.0e}, "
                          f"{ran} rtol={st['rtol']:.1e}) | {over(by.get(('pinocchio', target)))} | "
-                         f"{over(by.get(('mujoco', target)))} | {over(by.get(('casadi', target)))} | "
-                         f"{over(hand6)} |")
+                         f"{over(by.get(('mujoco', target)))} | {over(by.get(('casadi', target)))} |")
     return lines
 
 

@@ -113,6 +113,38 @@ def run(variant: str, method, guess) -> dict:
                             for k in st if k.startswith("t_proc_nlp_") and isinstance(st[k], float)}}
 
 
+def linear_algebra(method, guess) -> dict:
+    """Where IPOPT's own time goes, from one more run of the compiled variant with IPOPT's
+    log in a file (level 7 names every MUMPS call) and its timing statistics: how many
+    numerical factorisations of the KKT matrix it took (one per iteration, plus one per
+    trial of an inertia correction), their mean wall time, the back solves', and the size
+    of the augmented system IPOPT factorises (variables, inequality slacks, multipliers)."""
+    import re
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        log = Path(tmp) / "ipopt.txt"
+        _, problem = bat_turn.build()
+        options = (("output_file", str(log)), ("file_print_level", 7), ("print_timing_statistics", "yes"))
+        tr = problem.transcribe(method, ocp.Ipopt(compiled=True, options=options))
+        w0 = initial_guess(tr, guess)[0] / tr.scale
+        tr.solver(x0=w0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+        iterations = int(tr.solver.stats()["iter_count"])
+        text = log.read_text()
+
+    def wall(name):
+        return float(re.search(name + r"\.*:.*wall:\s*([0-9.]+)", text).group(1))
+    factorizations = text.count("Calling MUMPS-2 for numerical factorization")
+    solves = text.count("Calling MUMPS-3 for solve")
+    pd, back = wall("PDSystemSolverTotal"), wall(" LinearSystemBackSolve")
+    per = (pd - back) / factorizations
+    return {"iterations": iterations, "factorizations": factorizations, "back_solves": solves,
+            "augmented_system_rows": int(re.search(r"Total number of variables\.*:\s*(\d+)", text).group(1))
+            + int(re.search(r"Total number of equality constraints\.*:\s*(\d+)", text).group(1))
+            + 2 * int(re.search(r"Total number of inequality constraints\.*:\s*(\d+)", text).group(1)),
+            "pd_system_wall_s": pd, "back_solves_wall_s": back, "per_factorization_wall_ms": 1e3 * per,
+            "one_factorization_per_iteration_wall_s": iterations * per}
+
+
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--repeat", type=int, default=3)
@@ -147,7 +179,8 @@ def main(argv=None) -> dict:
             r["build_over_compiled_rebuild"] = r["build_wall_s_median"] / base["build_wall_s_median"]
     out = {"problem": "bat_turn", "N": method.N, "degree": method.degree, "scheme": method.scheme,
            "repeat": args.repeat, "first_build_with_compile_wall_s": first_compile, "threads": {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")},
-           "load_average": list(os.getloadavg()), "rows": rows}
+           "load_average": list(os.getloadavg()), "rows": rows,
+           "linear_algebra": linear_algebra(method, guess) if "compiled" in variants else None}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1))
     for r in rows:
@@ -157,6 +190,11 @@ def main(argv=None) -> dict:
               f"linear algebra and the rest {r['ipopt_internal_cpu_s_median']:.2f} s), "
               f"{r['per_iteration_cpu_ms']:.1f} ms/iteration; build + IPOPT {r['build_plus_ipopt_wall_s_median']:.2f} s"
               + (f" ({r['build_plus_ipopt_over_compiled_rebuild']:.2f} of compiled-rebuild's)" if base is not None else ""))
+    la = out["linear_algebra"]
+    if la:
+        print(f"compiled, linear algebra: {la['factorizations']} MUMPS factorisations in {la['iterations']} iterations, "
+              f"{la['per_factorization_wall_ms']:.1f} ms each; back solves {la['back_solves_wall_s']:.2f} s; "
+              f"one factorisation per iteration would take {la['one_factorization_per_iteration_wall_s']:.2f} s")
     return out
 
 

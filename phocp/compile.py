@@ -12,6 +12,7 @@ weighs the two against the time the model has spent in CasADi's virtual machine.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -40,10 +41,16 @@ def cache_dir() -> Path:
 
 
 def compiler() -> str | None:
-    """The C compiler to use, or None."""
-    for cc in (os.environ.get("CC"), "cc", "gcc"):
-        if cc and shutil.which(cc):
-            return shutil.which(cc)
+    """The C compiler to use (``$CC``, else ``cc`` or ``gcc`` on the PATH), or None."""
+    return _find_compiler(os.environ.get("CC"), os.environ.get("PATH"))
+
+
+@functools.lru_cache(maxsize=8)
+def _find_compiler(cc: str | None, path: str | None) -> str | None:
+    """Searched once per ``$CC`` and ``$PATH``: every simulate() asks (0.15 ms a search)."""
+    for name in (cc, "cc", "gcc"):
+        if name and shutil.which(name, path=path):
+            return shutil.which(name, path=path)
     return None
 
 
