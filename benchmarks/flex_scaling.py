@@ -19,9 +19,9 @@ IDAS's error is ragged in rtol, so compare.py's half decades jump by 1.5 in time
 whose error is under ``--target`` (compare.py's error: the energy balance over the peak
 kinetic energy and the total momentum's drift over the momentum the body exchanges, both
 scales from the run itself), found by walking from the previous N's answer; then the median
-wall time of ``--repeat`` runs at that setting, interleaved over N and method. One more call
-of the integrator the run used gives its counters (steps, right-hand sides, Newton
-iterations, linear-solver set-ups, Jacobian evaluations); the right-hand side (and, for BDF
+wall time of ``--repeat`` runs at that setting, interleaved over N and method. The runs'
+``meta["counters"]`` give the integrator's counters (steps, right-hand sides, Newton
+iterations, linear-solver set-ups, failures); the right-hand side (and, for BDF
 and IDAS, the Jacobian and the numeric factorisation of the Newton matrix by the run's
 linear solver) are timed alone, each function evaluated ``MAPPED`` times in one call. A doubling's ratio is time(2N) / time(N); its factors are
 the ratios of the steps and of the time per step.
@@ -125,22 +125,12 @@ def _evaluation_time(f: ca.Function, *args, repeat: int = 10) -> float:
     return _median_time(f.map(MAPPED), *tiled, repeat=repeat) / MAPPED
 
 
-def counters(sim, method: str, rtol: float, t_final: float, dt: float) -> dict:
-    """The integrator the last run at ``rtol`` used (kept in the system), called once more
-    for its counters; and the cost of one right-hand side (and Jacobian) of the explicit form."""
+def unit_costs(sim, method: str) -> dict:
+    """The cost of one right-hand side (and, for BDF and IDAS, of one Jacobian and one
+    numeric factorisation of the Newton matrix) of the form ``method`` integrates."""
     s = sim.system
-    n = int(round(t_final / dt)) + 1
-    F = next(f for k, f in s._cache.items() if k[0] == "integrator" and k[1] == method
-             and k[2] == n and dict(k[4]).get("reltol") == rtol)
     z0 = SIM._start_z(s, method, 0.0, s.x0, np.zeros(0))
-    t0 = time.perf_counter()
-    F(x0=s.x0, z0=z0, p=0.0)
-    call_s = time.perf_counter() - t0
-    st = F.stats()
-    out = {"call_s": call_s, **{k: int(st[k]) for k in ("nsteps", "nfevals", "nniters",
-                                                          "nncfails", "netfails", "nlinsetups",
-                                                          "n_call_jacF", "n_call_jtimesF")
-                                if k in st}}
+    out = {}
     x = s.x0
     if method == "idas-sparse":   # the DAE's residual, its Jacobian in x and z, CSparse's LU
         e = s.sparse()
@@ -214,12 +204,13 @@ def main(argv=None) -> dict:
         times = {id(row): [] for row in everything}
         for _ in range(args.repeat):   # interleaved over N and method
             for row in everything:
-                times[id(row)].append(run(sims[row["N"]], row["rtol"], args.t_final, args.dt,
-                                          row["method"]).wall_s)
+                r = run(sims[row["N"]], row["rtol"], args.t_final, args.dt, row["method"])
+                times[id(row)].append(r.wall_s)
+                row.update(r.raw.meta["counters"])   # the integrator's, the same every run
         for row in everything:
             row["wall_s"] = float(np.median(times[id(row)]))
             row["wall_s_all"] = times[id(row)]
-            row.update(counters(sims[row["N"]], row["method"], row["rtol"], args.t_final, args.dt))
+            row.update(unit_costs(sims[row["N"]], row["method"]))
             row["per_step_ms"] = 1e3 * row["wall_s"] / row["nsteps"]
             # where the time goes: the right-hand sides, and the Newton set-ups (Jacobian and LU)
             row["rhs_total_s"] = 1e-6 * row["rhs_us"] * row["nfevals"]

@@ -86,6 +86,8 @@ METHODS = ("auto", "idas", "cvodes", "cvodes-bdf", "idas-sparse")
 
 
 ATOL_DEFAULT, ATOL_PER_RTOL = 1e-10, 1e-2   # atol when not given: min(1e-10, rtol / 100)
+# the integrator's counters a run sums into meta["counters"] (CVODES's and IDAS's names)
+COUNTERS = ("nsteps", "nfevals", "nniters", "nlinsetups", "netfails", "nncfails")
 STIFF_RATE = 500.0  # 1/s: eigenvalue magnitude above which "auto" takes BDF over Adams
 SPARSE_UNKNOWNS = 24  # a stiff model with more unknowns than this: "auto" takes "idas-sparse"
 # s: the first output time IDACalcIC is told on the sparse form. Its Newton iteration for the
@@ -244,8 +246,10 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     the model's functions (:mod:`phocp.compile`; cached on disk, so only the first run of a
     model pays for the compiler): True, False, or "auto" (the module docstring says when).
 
-    The result's ``meta`` records the settings the run used and ``meta["steps"]``, the
-    integrator's steps over the run. Raises :class:`SimulationError` (the result so far in
+    The result's ``meta`` records the settings the run used, ``meta["steps"]``, the
+    integrator's steps over the run, and ``meta["counters"]``, its counters summed over the
+    run's segments (:data:`COUNTERS`: right-hand sides, Newton iterations and set-ups, error
+    test and convergence failures), to see where a slow run's time goes. Raises :class:`SimulationError` (the result so far in
     ``.result``) when the integrator fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
     """
     if isinstance(system, Model):
@@ -282,7 +286,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     meta = {"model": system.name, "phocp_version": __version__, "method": method,
             "compile": requested, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
-            "max_steps": max_steps, "steps": 0, "x_names": system.x_names, "z_names": system.z_names,
+            "max_steps": max_steps, "steps": 0, "counters": dict.fromkeys(COUNTERS, 0), "x_names": system.x_names, "z_names": system.z_names,
             "model_description": _cached(system, ("describe",), True, system.model.describe)}
     start = time.perf_counter()
     k, error, stats = 0, None, {}
@@ -309,6 +313,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             x = xf[-1]
             k += m
             meta["steps"] += int(stats.get("nsteps", 0))
+            for key in COUNTERS:   # CVODES's and IDAS's names alike
+                meta["counters"][key] += int(stats.get(key, 0))
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
         res = _collect(system, grid[:k + 1], xs, u_of, meta, start, f"interrupted at t = {grid[k]:g}",

@@ -74,3 +74,12 @@ def test_result_counts_the_integrators_steps_over_every_segment():
     tight = ph.simulate(m, 1.0, 0.01, rtol=1e-11, compile=False)
     assert 0 < whole.meta["steps"] < tight.meta["steps"]
     assert 0.9 < cut.meta["steps"] / whole.meta["steps"] < 1.5
+    # meta["counters"] sums the integrator's other counters the same way: Adams's fixed-point
+    # corrector evaluates the right-hand side at least once a step and sets up no Newton system
+    for r in (whole, cut, tight):
+        c = r.meta["counters"]
+        assert c["nsteps"] == r.meta["steps"]
+        assert c["nfevals"] >= c["nsteps"] and c["nlinsetups"] == 0
+    assert 0.9 < cut.meta["counters"]["nfevals"] / whole.meta["counters"]["nfevals"] < 1.5
+    bdf = ph.simulate(m, 1.0, 0.01, rtol=1e-8, compile=False, method="cvodes-bdf").meta["counters"]
+    assert 0 < bdf["nlinsetups"] < bdf["nsteps"] <= bdf["nniters"]
