@@ -66,8 +66,16 @@ def overlay(panels, title: str = "", xlabel: str = "t [s]"):
     axes[-1, 0].set_xlabel(xlabel)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    _tight(fig)
     return fig
+
+
+def _tight(fig) -> None:
+    """Matplotlib's tight layout, twice: the first pass makes the axes taller, which can put
+    more ticks with more digits on them (0.025 steps for 0.05); the second leaves room for
+    those, so no axis label is cut at the figure's edge."""
+    fig.tight_layout()
+    fig.tight_layout()
 
 
 def save(fig, path: Path) -> Path:
@@ -120,7 +128,7 @@ def sweep_map(table, metric: str, x: str | None = None, y: str | None = None, ti
     ax.grid(alpha=0.3)
     if title:
         ax.set_title(title)
-    fig.tight_layout()
+    _tight(fig)
     return fig
 
 

@@ -218,3 +218,21 @@ def test_overlay_marks_the_points_of_a_sparse_map_only():
                        ("signal", {"motion": (t, np.sin(t))})], xlabel="speed [m/s]")
     marks = {line.get_label(): line.get_marker() for ax in fig.axes for line in ax.get_lines()}
     assert marks == {"map": "o", "reference": "None", "motion": "None"}, marks
+
+
+def test_no_axis_label_is_cut_at_the_figures_edge(tmp_path):
+    """robird_flight's trim plot: the first tight layout made the panels taller, the height
+    panel's ticks went from 0.05 to 0.025 steps with a digit more, and its label was cut at
+    the figure's left edge. Every label must lie inside the saved figure."""
+    t = np.linspace(0, 0.25, 201)
+    wave = np.sin(8 * np.pi * t)
+    fig = viz.overlay([("voltage [V]", {"optimum": (t, 20 + 17 * wave)}),
+                       ("wing angle [deg]", {"left wing": (t, 30 * wave)}),
+                       ("body pitch [deg]", {"trim": (t, -5 + 3.6 * wave)}),
+                       ("height [m]", {"trim": (t, 0.048 + 0.0675 * np.sin(8 * np.pi * t - 0.3))})],
+                      "a trim over one wingbeat")
+    fig.canvas.draw()
+    for ax in fig.axes:
+        box = ax.yaxis.label.get_window_extent()
+        assert box.x0 >= 0, f"{ax.get_ylabel()!r} starts {box.x0:.0f} px left of the figure"
+    viz.save(fig, tmp_path / "trim.png")
