@@ -106,7 +106,7 @@ def save_motion(args: argparse.Namespace, result, samples: int = MOTION_SAMPLES)
     ``phocp animate DIR`` re-renders it later from the saved file, and
     ``load_result(DIR).plot(kind)`` draws every generic figure. It also writes
     ``view.html``, the interactive 3D view (up to 1000 frames, from the full result: with the
-    wrenches' arrows when it has them) unless --no-animation or --no-view (``phocp view DIR``
+    wrenches' arrows when it has them) unless --no-view (``phocp view DIR``
     re-renders it)."""
     from . import viewer, viz
     every = max(1, len(result.t) // samples)
@@ -117,7 +117,7 @@ def save_motion(args: argparse.Namespace, result, samples: int = MOTION_SAMPLES)
         if args.quick and options.get("frames") is None:
             options["frames"] = 10
         viz.animate(result, args.out / "animation.gif", **options)
-    if not (getattr(args, "no_animation", False) or getattr(args, "no_view", False)):
+    if not getattr(args, "no_view", False):
         viewer.write(result.subset(("pose", "wrench", "aero_wrench")), args.out / "view.html")
     return args.out / "animation.gif"
 

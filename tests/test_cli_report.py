@@ -7,7 +7,7 @@ from phocp import cli, report
 
 def test_run_says_where_it_wrote_and_its_headline(tmp_path, capsys):
     out = tmp_path / "flap"
-    assert cli.main(["run", "base_flapping", "--quick", "--no-show", "--no-animation", "--out", str(out)]) == 0
+    assert cli.main(["run", "base_flapping", "--quick", "--no-show", "--no-animation", "--no-view", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert f"phocp run base_flapping: wrote {out}/ (balance.png, momentum.png, result.json, result.npz, " \
            f"result_zero_gravity.json, result_zero_gravity.npz, summary.json)" in text

@@ -120,7 +120,7 @@ def test_gull_wing_airs_committed_results_are_current(tmp_path):
 
     from phocp import cli
     committed = json.loads((Path(__file__).resolve().parents[1] / "results" / "gull_wing_air" / "summary.json").read_text())
-    cli.main(["run", "gull_wing_air", "--no-show", "--no-animation", "--out", str(tmp_path)])
+    cli.main(["run", "gull_wing_air", "--no-show", "--no-animation", "--no-view", "--out", str(tmp_path)])
     fresh = json.loads((tmp_path / "summary.json").read_text())
     _compare(fresh["metrics"], committed["metrics"])
     assert fresh["parameters"] == committed["parameters"] and fresh["settings"] == committed["settings"]

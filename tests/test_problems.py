@@ -1,4 +1,5 @@
-"""Every problem script runs headless, and results/ still comes out of the code as committed."""
+"""Every problem script runs headless, and results/ still comes out of the code as committed:
+summaries, saved motions and the 3D views."""
 import json
 import re
 from pathlib import Path
@@ -14,8 +15,8 @@ PROBLEMS = sorted(cli.problems())
 
 @pytest.mark.parametrize("name", PROBLEMS)
 def test_problem_runs_quick(name, tmp_path):
-    animate = name == "base_flapping"  # one problem renders its animation; the rest skip it
-    flags = [] if animate else ["--no-animation"]
+    animate = name == "base_flapping"  # one problem renders its animation and view; the rest skip them
+    flags = [] if animate else ["--no-animation", "--no-view"]
     assert cli.main(["run", name, "--quick", "--no-show", "--out", str(tmp_path), *flags]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["problem"] == name and summary["quick"] is True
@@ -58,6 +59,8 @@ DEFECT_FACTOR = 10.0
 # (1e-8) bound the change, so 1e-6 relative with no absolute floor.
 VALUE_RTOL = 1e-6
 # Saved motions (result.npz): each array to VALUE_RTOL of its own largest entry.
+# The 3D view (view.html) rounds solids, tips and camera to 6 decimals: one unit of that apart.
+ROUNDED = 1e-6
 
 
 def _compare(new, old, path="metrics", key=""):
@@ -93,6 +96,42 @@ def _compare_arrays(fresh: Path, committed: Path):
                 assert np.array_equal(x, y), f"{committed}[{k}]"
 
 
+def _scene(page: Path) -> tuple[dict, str]:
+    """The scene a view.html page embeds, and the page without it (three.js, viewer.js)."""
+    text = page.read_text(encoding="utf-8")
+    m = re.search(r'(<script type="application/json" id="phocp-data">)(.*?)(</script>)', text, re.S)
+    return json.loads(m.group(2).replace("<\\/", "</")), text[:m.start(2)] + text[m.end(2):]
+
+
+def _compare_views(fresh: Path, committed: Path):
+    """The same page around the data; the same scene, its integer motion and arrows to one
+    quantisation step (a value a round-off from a step's half may round either way), every
+    other number to VALUE_RTOL."""
+    (new, new_page), (old, old_page) = _scene(fresh), _scene(committed)
+    assert new_page == old_page, f"{committed}: the page around the scene differs (viewer.js, three.js)"
+
+    def walk(a, b, path):
+        if isinstance(b, dict):
+            assert set(a) == set(b), f"{path}: keys {sorted(set(a) ^ set(b))}"
+            for k in b:
+                walk(a[k], b[k], f"{path}.{k}")
+        elif path.endswith((".motion", ".v")):   # integers; the motion as differences per frame
+            width = 7 if path.endswith(".motion") else 3
+            x, y = np.reshape(a, (-1, width)), np.reshape(b, (-1, width))
+            if width == 7:
+                x, y = np.cumsum(x, axis=0), np.cumsum(y, axis=0)
+            assert x.shape == y.shape and np.abs(x - y).max(initial=0) <= 1, f"{path}: off by more than a step"
+        elif isinstance(b, list):
+            assert isinstance(a, list) and len(a) == len(b), f"{path}: length {len(a)} against {len(b)}"
+            for i, (u, v) in enumerate(zip(a, b)):
+                walk(u, v, f"{path}[{i}]")
+        elif isinstance(b, float):
+            assert abs(a - b) <= VALUE_RTOL * abs(b) + ROUNDED, f"{path}: {a!r} != committed {b!r}"
+        else:
+            assert a == b, f"{path}: {a!r} != committed {b!r}"
+    walk(new, old, committed.name)
+
+
 @pytest.mark.parametrize("name", STALENESS)
 def test_committed_results_are_current(name, tmp_path):
     committed = json.loads((ROOT / "results" / name / "summary.json").read_text())
@@ -106,6 +145,10 @@ def test_committed_results_are_current(name, tmp_path):
     assert saved == sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.npz"))
     for rel in saved:
         _compare_arrays(tmp_path / rel, ROOT / "results" / name / rel)
+    view = ROOT / "results" / name / "view.html"
+    assert view.exists() == (tmp_path / "view.html").exists(), f"{name}: view.html written or not as committed"
+    if view.exists():
+        _compare_views(tmp_path / "view.html", view)
 
 
 def test_the_staleness_check_covers_every_problem():
