@@ -249,8 +249,9 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     The result's ``meta`` records the settings the run used, ``meta["steps"]``, the
     integrator's steps over the run, and ``meta["counters"]``, its counters summed over the
     run's segments (:data:`COUNTERS`: right-hand sides, Newton iterations and set-ups, error
-    test and convergence failures), to see where a slow run's time goes. Raises :class:`SimulationError` (the result so far in
-    ``.result``) when the integrator fails, :class:`SimulationInterrupted` likewise on Ctrl-C.
+    test and convergence failures), to see where a slow run's time goes. Raises
+    :class:`SimulationError` (the result so far in ``.result``) when the integrator fails,
+    :class:`SimulationInterrupted` likewise on Ctrl-C.
     """
     if isinstance(system, Model):
         system = assemble(system)
@@ -286,7 +287,8 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     meta = {"model": system.name, "phocp_version": __version__, "method": method,
             "compile": requested, "compiled": compile,
             "t_final": t_final, "dt": t_final / n, "rtol": rtol, "atol": atol,
-            "max_steps": max_steps, "steps": 0, "counters": dict.fromkeys(COUNTERS, 0), "x_names": system.x_names, "z_names": system.z_names,
+            "max_steps": max_steps, "steps": 0, "counters": dict.fromkeys(COUNTERS, 0),
+            "x_names": system.x_names, "z_names": system.z_names,
             "model_description": _cached(system, ("describe",), True, system.model.describe)}
     start = time.perf_counter()
     k, error, stats = 0, None, {}

@@ -106,7 +106,7 @@ def _scene(page: Path) -> tuple[dict, str]:
 def _compare_views(fresh: Path, committed: Path):
     """The same page around the data; the same scene, its integer motion and arrows to one
     quantisation step (a value a round-off from a step's half may round either way), every
-    other number to VALUE_RTOL."""
+    other number to VALUE_RTOL and one unit of the page's rounding (ROUNDED)."""
     (new, new_page), (old, old_page) = _scene(fresh), _scene(committed)
     assert new_page == old_page, f"{committed}: the page around the scene differs (viewer.js, three.js)"
 
