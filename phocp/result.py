@@ -200,6 +200,11 @@ class Result:
                          f"{np.abs(self.energy_balance()).max() / peak:.2g} of it")
         for joint, note in m.get("handover", {}).items():
             lines.append(f"  control {joint}: {note}")
+        if "steps" in m:   # a simulation: how hard its integrator worked
+            c = m.get("counters", {})
+            did = [f"{m['steps']} steps"] + [f"{c[k]} {what}" for k, what in (
+                ("nfevals", "evaluations"), ("nlinsetups", "Newton set-ups")) if c.get(k)]
+            lines.append(f"  {m.get('method', '?')}{' (C)' if m.get('compiled') else ''}: {', '.join(did)}")
         for k in ("rtol", "atol", "wall_time_s"):
             if k in m:
                 lines.append(f"  {k} = {m[k]:g}")

@@ -19,6 +19,9 @@ def test_save_load_round_trip(tmp_path):
     assert [b["name"] for b in described["bodies"]] == ["body", "wing_L", "wing_R"]
     assert described["bodies"][1]["drive"]["profile"].startswith("sine")
     assert "base_flapping" in back.summary()
+    c = res.meta["counters"]    # what the integrator did, in words
+    ran = res.meta["method"] + (" (C)" if res.meta["compiled"] else "")
+    assert f"{ran}: {c['nsteps']} steps, {c['nfevals']} evaluations" in back.summary()
 
 
 def test_names_are_checked(tmp_path):
