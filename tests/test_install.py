@@ -54,7 +54,8 @@ def test_an_editable_install_is_a_plain_path_entry():
 
 def test_a_wheel_carries_the_problems_and_an_editable_install_does_not_map_them():
     """setup.py's build step: a wheel's build_py adds problems/ as phocp.problems; in editable
-    mode it adds nothing (pyproject.toml keeps every package where its name says)."""
+    mode it adds nothing (pyproject.toml keeps every package where its name says). Either
+    way the viewer's assets go with the package."""
     setuptools = pytest.importorskip("setuptools")
     from setuptools.config.pyprojecttoml import apply_configuration
     from setuptools.dist import Distribution
@@ -76,6 +77,9 @@ def test_a_wheel_carries_the_problems_and_an_editable_install_does_not_map_them(
             assert (("phocp.problems", "bat_turn") in modules) is not editable
             assert ("phocp", "cli") in modules and ("phocp.ocp", "handover") in modules
         assert dist.package_dir == {"": "."} and "phocp.problems" not in dist.packages
+        # the 3D view's page, script and three.js (and its licence) go with the package
+        shipped = {f for f in dist.package_data.get("phocp.assets", ()) if (ROOT / "phocp" / "assets" / f).is_file()}
+        assert "phocp.assets" in dist.packages and shipped == {"viewer.html", "viewer.js", "three.min.js", "three.LICENSE"}
     finally:
         os.chdir(cwd)
     assert setuptools
