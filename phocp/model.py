@@ -8,7 +8,6 @@ points up; gravity acts along -z. Nothing is checked while a model is being writ
 from __future__ import annotations
 
 import inspect
-
 from dataclasses import dataclass, replace
 from typing import Callable
 

@@ -235,10 +235,10 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
 
     ``rtol``/``atol``: the integrator's tolerances; ``atol`` defaults to ``min(1e-10,
     rtol/100)``, so that a tighter rtol is not capped by a fixed atol on small states
-    (:data:`ATOL_PER_RTOL`). ``method``: "auto", "idas", "cvodes",
-    "cvodes-bdf" or "idas-sparse" (module docstring). ``max_steps`` bounds the steps per output interval. ``segment``:
-    seconds of model time integrated between saves of what is done (restarts cost a little
-    accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
+    (:data:`ATOL_PER_RTOL`). ``method``: "auto", "idas", "cvodes", "cvodes-bdf" or
+    "idas-sparse" (module docstring). ``max_steps`` bounds the steps per output interval.
+    ``segment``: seconds of model time integrated between saves of what is done (restarts
+    cost a little accuracy, so keep them rare). ``progress``: a bar on stderr (default: on a terminal,
     when the run takes over a second). ``x0``: a start state in the order of
     ``system.x_names`` (default ``system.x0``: joints at 0, the parent at its pose).
     ``inputs``: ``{joint: fn(t)}`` (a list of functions for a multi-DOF joint), the signals
@@ -314,9 +314,9 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             xs = [xf] if k == 0 else xs + [xf[1:]]  # xf starts at the segment's start
             x = xf[-1]
             k += m
-            meta["steps"] += int(stats.get("nsteps", 0))
             for key in COUNTERS:   # CVODES's and IDAS's names alike
                 meta["counters"][key] += int(stats.get(key, 0))
+            meta["steps"] = meta["counters"]["nsteps"]
             _progress(progress, start, k / n, system.name)
     except KeyboardInterrupt:
         res = _collect(system, grid[:k + 1], xs, u_of, meta, start, f"interrupted at t = {grid[k]:g}",

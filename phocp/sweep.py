@@ -29,6 +29,7 @@ share with the caller.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import inspect
@@ -506,8 +507,7 @@ def local_cluster(workers: int, chained: bool = False):
     (about 2 ms)."""
     LocalCluster, = _distributed("LocalCluster")
     import dask
-    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0 if chained else
-                          dask.config.get("distributed.scheduler.worker-saturation")}):
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}) if chained else contextlib.nullcontext():
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                             scheduler_kwargs={"dashboard": False, "dashboard_address": ":0"})
 

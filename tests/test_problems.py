@@ -63,22 +63,30 @@ VALUE_RTOL = 1e-6
 ROUNDED = 1e-6
 
 
-def _compare(new, old, path="metrics", key=""):
-    """Same keys, the committed value of every number kept (see WALL_TIME, DEFECT, VALUE_RTOL)."""
-    if isinstance(old, dict):
+def _compare(new, old, path="metrics", key="", floor=0.0, steps=None):
+    """Same keys, the committed value of every number kept (see WALL_TIME, DEFECT, VALUE_RTOL;
+    ``floor`` an absolute tolerance beside VALUE_RTOL). ``steps``: ``{key: width}`` of lists
+    of integer steps, ``width`` per frame, compared to one step; a width of 7 marks frame
+    differences (view.html's motion), compared as their sums."""
+    if steps and key in steps and isinstance(old, list):
+        x, y = np.reshape(new, (-1, steps[key])), np.reshape(old, (-1, steps[key]))
+        if steps[key] == 7:
+            x, y = np.cumsum(x, axis=0), np.cumsum(y, axis=0)
+        assert x.shape == y.shape and np.abs(x - y).max(initial=0) <= 1, f"{path}: off by more than a step"
+    elif isinstance(old, dict):
         assert set(new) == set(old), f"{path}: keys {sorted(set(new) ^ set(old))} added or lost"
         for k in old:
             if not WALL_TIME.fullmatch(k):
-                _compare(new[k], old[k], f"{path}.{k}", k)
+                _compare(new[k], old[k], f"{path}.{k}", k, floor, steps)
     elif isinstance(old, list):
-        assert isinstance(new, list) and len(new) == len(old), path
+        assert isinstance(new, list) and len(new) == len(old), f"{path}: length {len(new)} against {len(old)}"
         for i, (a, b) in enumerate(zip(new, old)):
-            _compare(a, b, f"{path}[{i}]", key)
+            _compare(a, b, f"{path}[{i}]", key, floor, steps)
     elif isinstance(old, float) and not isinstance(old, bool):
         if DEFECT.search(key) and key not in NOT_DEFECT:
             assert abs(new) <= DEFECT_FACTOR * abs(old), f"{path}: {new:.3g} against committed {old:.3g}"
         else:
-            assert abs(new - old) <= VALUE_RTOL * abs(old), f"{path}: {new!r} != committed {old!r}"
+            assert abs(new - old) <= VALUE_RTOL * abs(old) + floor, f"{path}: {new!r} != committed {old!r}"
     else:
         assert new == old, f"{path}: {new!r} != committed {old!r}"
 
@@ -104,32 +112,12 @@ def _scene(page: Path) -> tuple[dict, str]:
 
 
 def _compare_views(fresh: Path, committed: Path):
-    """The same page around the data; the same scene, its integer motion and arrows to one
-    quantisation step (a value a round-off from a step's half may round either way), every
-    other number to VALUE_RTOL and one unit of the page's rounding (ROUNDED)."""
+    """The same page around the data; the same scene, its integer motion (7 per frame, as
+    differences) and arrows (3) to one quantisation step (a value a round-off from a step's
+    half may round either way), every other number to VALUE_RTOL and ROUNDED."""
     (new, new_page), (old, old_page) = _scene(fresh), _scene(committed)
     assert new_page == old_page, f"{committed}: the page around the scene differs (viewer.js, three.js)"
-
-    def walk(a, b, path):
-        if isinstance(b, dict):
-            assert set(a) == set(b), f"{path}: keys {sorted(set(a) ^ set(b))}"
-            for k in b:
-                walk(a[k], b[k], f"{path}.{k}")
-        elif path.endswith((".motion", ".v")):   # integers; the motion as differences per frame
-            width = 7 if path.endswith(".motion") else 3
-            x, y = np.reshape(a, (-1, width)), np.reshape(b, (-1, width))
-            if width == 7:
-                x, y = np.cumsum(x, axis=0), np.cumsum(y, axis=0)
-            assert x.shape == y.shape and np.abs(x - y).max(initial=0) <= 1, f"{path}: off by more than a step"
-        elif isinstance(b, list):
-            assert isinstance(a, list) and len(a) == len(b), f"{path}: length {len(a)} against {len(b)}"
-            for i, (u, v) in enumerate(zip(a, b)):
-                walk(u, v, f"{path}[{i}]")
-        elif isinstance(b, float):
-            assert abs(a - b) <= VALUE_RTOL * abs(b) + ROUNDED, f"{path}: {a!r} != committed {b!r}"
-        else:
-            assert a == b, f"{path}: {a!r} != committed {b!r}"
-    walk(new, old, committed.name)
+    _compare(new, old, committed.name, floor=ROUNDED, steps={"motion": 7, "v": 3})
 
 
 @pytest.mark.parametrize("name", STALENESS)

@@ -1,5 +1,6 @@
 """Every committed result loads and draws every generic figure it holds the data for; a
 figure whose data are absent says which."""
+import json
 from pathlib import Path
 
 import numpy as np
@@ -94,7 +95,6 @@ def test_saved_results_name_functions_by_label_not_address():
     result differ from the committed one."""
     from phocp.problems import bat_turn
     desc = bat_turn.build()[0].describe()
-    import json
     assert " at 0x" not in json.dumps(desc, default=repr)
     stale = [str(p.relative_to(RESULTS)) for p in RESULTS.rglob("result.json") if " at 0x" in p.read_text()]
     assert not stale, stale
