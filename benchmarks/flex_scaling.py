@@ -36,7 +36,6 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
 import argparse  # noqa: E402
-import importlib  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
@@ -57,7 +56,6 @@ import phocp as ph  # noqa: E402
 RTOLS = [10.0 ** (-k / 4) for k in range(20, 53)]   # 1e-5 ... 1e-13, quarter decades
 FAMILIES = {"flex": models.flexible, "beam": models.beam}
 METHODS = {"flex": ("cvodes", "idas-sparse"), "beam": ("cvodes-bdf", "idas-sparse")}
-SIM = importlib.import_module("phocp.simulate")   # (phocp.simulate is also the function)
 
 
 COMPILE = False   # the CasADi virtual machine: BDF's C would hold the dense Jacobian (minutes at N = 64)
@@ -129,11 +127,11 @@ def unit_costs(sim, method: str) -> dict:
     """The cost of one right-hand side (and, for BDF and IDAS, of one Jacobian and one
     numeric factorisation of the Newton matrix) of the form ``method`` integrates."""
     s = sim.system
-    z0 = SIM._start_z(s, method, 0.0, s.x0, np.zeros(0))
     out = {}
     x = s.x0
     if method == "idas-sparse":   # the DAE's residual, its Jacobian in x and z, CSparse's LU
         e = s.sparse()
+        z0 = np.array(e["z_of"](0.0, x, s.consistent_z(0.0, x), [])).reshape(-1)   # consistent
         y, r = ca.vertcat(e["x"], e["z"]), ca.vertcat(e["ode"], e["alg"])
         f = ca.Function("f", [e["t"], e["x"], e["z"], e["u"]], [r])
         J = ca.Function("J", [e["t"], e["x"], e["z"], e["u"]], [ca.jacobian(r, y)])
@@ -158,7 +156,7 @@ def unit_costs(sim, method: str) -> dict:
 
 def auto(sim) -> str:
     """The method ``simulate(method="auto")`` takes for the model."""
-    return SIM._auto_method(sim.system, sim.system.x0, np.zeros(0))
+    return ph.simulate(sim.system, 0.01, 0.01, rtol=1e-6, progress=False).meta["method"]
 
 
 def doublings(rows: list) -> list:
