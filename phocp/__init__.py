@@ -9,7 +9,7 @@ from .joints import (Cylindrical, Fixed, Free6, Joint, MultiDof, Planar, Prismat
                      Spherical, Universal)
 from .model import TESTBED_DOFS, Model, ModelError, pose
 from .result import Result, load_result
-from .simulate import SimulationError, SimulationInterrupted, simulate
+from .simulate import LimitWarning, SimulationError, SimulationInterrupted, simulate
 from .split import momentum_split, motion_split
 from .urdf import from_urdf
 from .sweep import SweepTable, sweep, sweep_table
@@ -23,6 +23,6 @@ __all__ = [
     "Joint", "Revolute", "Prismatic", "Screw", "Fixed",
     "MultiDof", "Universal", "Spherical", "Cylindrical", "Planar", "Free6",
     "Drive", "Velocity", "Effort", "SpringDamper", "Input", "DCMotor", "VoltageSource", "CrankRod",
-    "System", "assemble", "simulate", "SimulationError", "SimulationInterrupted",
+    "System", "assemble", "simulate", "SimulationError", "SimulationInterrupted", "LimitWarning",
     "Result", "load_result", "momentum_split", "motion_split", "sweep", "sweep_table", "SweepTable",
 ]

@@ -56,7 +56,7 @@ into flat-plate normal force after stall) and :class:`Coefficients` (user functi
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import casadi as ca
@@ -160,8 +160,8 @@ class Dickinson(_Set):
     :func:`_dickinson_fit` in cos 2a (within 0.023 of C_L and 0.0092 of C_D over 5-85 deg;
     the original is not zero at 0 and 90 deg, where a symmetric C_L must be)."""
     label = "Dickinson 1999"
-    g: tuple = _dickinson_fit()[0]
-    h: tuple = _dickinson_fit()[1]
+    g: tuple = field(default=_dickinson_fit()[0], repr=False)  # a fit: its last digits follow the
+    h: tuple = field(default=_dickinson_fit()[1], repr=False)  # machine's BLAS, so not shown
 
     def __call__(self, s2, c2):
         def poly(coef):  # Horner's rule
@@ -338,6 +338,7 @@ class Part:
     added_mass: bool = False
     rotational: bool = False
     unsteady: bool = False
+    options = ("coefficients", "added_mass", "rotational", "unsteady")  # what is not the plate
 
     def problems(self) -> list[str]:
         what = f"aero surface on {self.body!r}"

@@ -538,7 +538,7 @@ def _assemble(model: Model, sparse: bool):
         out("reaction", W[i_root])
     for key, P in powers.items():
         out(key, P)
-    for key, expr in air["outputs"].items():
+    for key, expr in {**air["outputs"], **_air_world(links, H0w, air["outputs"])}.items():
         out(key, expr)
     for name, outs in motor_outs.items():
         for key, expr in outs.items():
@@ -663,6 +663,28 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
     return W
 
 
+def _air_world(links, H0w, outputs: dict) -> dict:
+    """The air's force and moment in the world frame, the moment about the whole model's
+    centre of mass: ``air_force/<body>``, ``air_moment/<body>`` for each body with surfaces
+    and ``air_force``, ``air_moment`` for the model (world frame, N and N m)."""
+    if not outputs:
+        return {}
+    mass = [_inertia.mass(L.G) for L in links]
+    com = sum(m * (H0w[i] @ ca.DM([*_inertia.com(L.G), 1]))[0:3] for i, (L, m) in enumerate(zip(links, mass))
+              if m > 0) / sum(mass)
+    out, force, moment = {}, ca.SX.zeros(3), ca.SX.zeros(3)
+    for i, L in enumerate(links):
+        W = outputs.get(f"aero_wrench/{L.name}")
+        if W is None:
+            continue
+        R, p = H0w[i][0:3, 0:3], H0w[i][0:3, 3]
+        f = R @ W[3:6]
+        m = R @ W[0:3] + ca.cross(p - com, f)
+        out[f"air_force/{L.name}"], out[f"air_moment/{L.name}"] = f, m
+        force, moment = force + f, moment + m
+    return {**out, "air_force": force, "air_moment": moment}
+
+
 def _motor_vars(motor, v: _Vars) -> dict:
     """The rotor angle and speed (states), its acceleration (unknown) and the current (a
     state, or algebraic when L = 0) of a motor, made once however many joints it drives."""
@@ -711,7 +733,7 @@ def _joint_motion(L: Link, t, v: _Vars, stand_rate: float):
     if L.prescribed:
         exact = L.drive.angle(t)
         qd = L.drive.rate(t)
-        q = exact if exact is not None else v.state(f"q:{L.name}", k, 0.0, qd)
+        q = exact if exact is not None else v.state(f"q:{L.name}", k, L.drive.start(), qd)
         return q, qd, ca.jacobian(qd, t)
     q = v.state(f"q:{L.name}", k, 0.0)
     qd = v.state(f"qdot:{L.name}", k, stand_rate, None)

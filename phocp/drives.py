@@ -110,16 +110,22 @@ class Velocity(Drive):
                             else p(t) for p in _components(self.profile)])
 
     def angle(self, t):
-        """The joint's displacement since t = 0 in closed form, or None (then it is integrated)."""
+        """The joint coordinate in closed form, or None (then it is integrated from
+        :meth:`start`): an angle profile's own value, a rate profile's integral since t = 0."""
         parts = []
         for p in _components(self.profile):
             if isinstance(p, Profile) and p.quantity == "angle":
-                parts.append(p(t) - p(0 * t))
+                parts.append(p(t))
             elif isinstance(p, Profile) and p.integral is not None:
                 parts.append(p.integral(t) - p.integral(0 * t))
             else:
                 return None
         return ca.vertcat(*parts)
+
+    def start(self) -> list[float]:
+        """The joint coordinate at t = 0: an angle profile's value there, else 0 (the pose given)."""
+        return [float(ca.evalf(p(ca.DM(0)))) if isinstance(p, Profile) and p.quantity == "angle" else 0.0
+                for p in _components(self.profile)]
 
     def problems(self, name, dof):
         out = super().problems(name, dof)

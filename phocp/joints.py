@@ -42,7 +42,7 @@ def _unit(axis, name: str, problems: list[str]) -> np.ndarray:
         return np.zeros(3)
     n = np.linalg.norm(a)
     if n < 1e-12:
-        problems.append(f"joint of {name!r}: axis {tuple(a)} is zero; give a direction")
+        problems.append(f"joint of {name!r}: axis {axis!r} is zero; give a direction")
         return np.zeros(3)
     return a / n
 

@@ -96,8 +96,9 @@ class Wrench:
 class Model:
     """A tree of bodies. ``gravity`` (m/s^2) acts along world -z; ``0`` switches it off.
     ``limits``: joint limits by body name (:class:`phocp.urdf.JointLimits`, read from a URDF
-    by :func:`phocp.from_urdf`, written by :meth:`to_urdf`, stated on an optimal-control
-    problem by :func:`phocp.urdf.apply_limits`); the dynamics does not use them."""
+    by :func:`phocp.from_urdf`, written by :meth:`to_urdf`); the dynamics does not use them:
+    :func:`phocp.simulate` reports where a run crosses them and an ``ocp.Problem`` states
+    them as bounds (unless made with ``limits=False``)."""
 
     def __init__(self, name: str, gravity: float = 9.80665):
         self.name = name
@@ -111,6 +112,7 @@ class Model:
         self._problems: list[str] = []
         self._named: dict = {}  # id(unnamed motor or its drive) -> (it, its named copy)
         self.atmosphere: _aero.Air | None = None
+        self.air_stated = False  # whether air(...) was called: surfaces need an air or None said
         self.surfaces: list[_aero.Part] = []
 
     # -- description -------------------------------------------------------------------
@@ -189,7 +191,7 @@ class Model:
         surfaces stay and feel nothing: the same model in vacuum)."""
         if air is not None and not isinstance(air, _aero.Air):
             self._problems.append(f"air: expected a phocp.aero.Air or None, got {air!r}")
-        self.atmosphere = air
+        self.atmosphere, self.air_stated = air, True
         return self
 
     def aero(self, body: str, surface: "_aero.Surface", coefficients, added_mass: bool = False,
@@ -206,7 +208,7 @@ class Model:
         import copy
         other = copy.copy(self)
         other.bodies, other.wrenches, other.surfaces = list(self.bodies), list(self.wrenches), list(self.surfaces)
-        other.atmosphere = None
+        other.atmosphere, other.air_stated = None, True
         return other
 
     def wrench(self, body: str, fn: Callable, frame: str = "body") -> "Model":
@@ -300,6 +302,11 @@ class Model:
                 problems.append(f"wrench: unknown body {w.body!r}; bodies: {names}")
             if not callable(w.fn):
                 problems.append(f"wrench on {w.body!r}: fn must be callable fn(t, H_0_c, T_c)")
+        one_dof = [b.name for b in self.bodies if b.joint is not None and b.joint.dof == 1]
+        for n in self.limits:
+            if n not in one_dof:
+                problems.append(f"limits of {n!r}: only one-DOF joints carry limits, each named after "
+                                f"the body it carries: {one_dof}")
         for n in self.compensated:
             if n not in names:
                 problems.append(f"compensate_gravity: unknown body {n!r}; bodies: {names}")
@@ -307,10 +314,27 @@ class Model:
             if part.body not in names:
                 problems.append(f"aero: unknown body {part.body!r}; bodies: {names}")
             problems += part.problems()
+        problems += self._surface_problems()
         if isinstance(self.atmosphere, _aero.Air):
             problems += self.atmosphere.problems()
         if problems:
             raise ModelError(self.name, problems)
+
+    def _surface_problems(self) -> list[str]:
+        """A surface placed twice on one body would feel the air twice; surfaces with no
+        ``air(...)`` stated would fly in vacuum without a word."""
+        out, seen = [], set()
+        for part in self.surfaces:
+            where = {k: v for k, v in part.describe().items() if k not in _aero.Part.options}
+            if repr(where) in seen:
+                out.append(f"aero: body {part.body!r} carries the same surface twice ({part.surface}): "
+                           f"the air would act on it twice; add it once")
+            seen.add(repr(where))
+        if self.surfaces and not self.air_stated:
+            bodies = sorted({p.body for p in self.surfaces})
+            out.append(f"aero: surfaces on {bodies} but no air: state it with "
+                       f"m.air(aero.Air()) (sea level, 1.225 kg/m^3) or m.air(None) (vacuum)")
+        return out
 
     def _motor_name_problems(self) -> list[str]:
         """Two different motors under one name would share outputs and states."""

@@ -1,9 +1,9 @@
 """Time profiles for drives: functions of a CasADi time symbol, with exact derivatives.
 
 A :class:`Profile` wraps ``fn(t)`` and says what its value is: ``quantity="rate"`` (a joint
-velocity, rad/s or m/s: what :class:`phocp.Velocity` prescribes), ``quantity="angle"`` (a
-joint displacement from the start, rad or m: ``Velocity`` then prescribes its time
-derivative) or ``quantity="effort"`` (for :class:`phocp.Effort`). Where it is known in
+velocity, rad/s or m/s: what :class:`phocp.Velocity` prescribes), ``quantity="angle"`` (the
+joint coordinate itself from t = 0, rad or m, 0 at the pose given: ``Velocity`` starts the
+joint at its value at t = 0 and prescribes its time derivative) or ``quantity="effort"`` (for :class:`phocp.Effort`). Where it is known in
 closed form a profile also carries its antiderivative ``integral``, so that a prescribed
 joint's angle is exact rather than integrated (sine, cosine, harmonics, constant, smooth
 step). Every profile here is smooth where the thesis's wave generators were, so the joint

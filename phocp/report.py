@@ -20,8 +20,9 @@ __all__ = ["parse_args", "common_options", "add_animation_options", "animation_o
            "write_summary", "save_motion", "finish", "Timer", "MOTION_KINDS", "MOTION_SAMPLES"]
 #: What ``results/NAME/result`` (and a map point's motion) keeps: the motion, and what every
 #: generic figure of :func:`phocp.viz.plot_result` reads (energies, work, what motors store,
-#: momenta).
-MOTION_KINDS = ("pose", "q", "qdot", "effort", "kinetic", "potential", "work", "stored", "momentum")
+#: momenta, the air's world force and moment), and the motors' channels.
+MOTION_KINDS = ("pose", "q", "qdot", "effort", "kinetic", "potential", "work", "stored", "momentum",
+                "air_force", "air_moment", "motor")
 SAVED_KINDS = MOTION_KINDS
 MOTION_SAMPLES = 400
 
@@ -105,9 +106,9 @@ def save_motion(args: argparse.Namespace, result, samples: int = MOTION_SAMPLES)
     (with the animation options of the command line; 10 frames with --quick);
     ``phocp animate DIR`` re-renders it later from the saved file, and
     ``load_result(DIR).plot(kind)`` draws every generic figure. It also writes
-    ``view.html``, the interactive 3D view (up to 1000 frames, from the full result: with the
-    wrenches' arrows when it has them) unless --no-view (``phocp view DIR``
-    re-renders it)."""
+    ``view.html``, the interactive 3D view (at least 20 frames per wingbeat, from the full
+    result: with the wrenches' arrows when it has them) unless --no-view (``phocp view
+    DIR`` re-renders it)."""
     from . import viewer, viz
     every = max(1, len(result.t) // samples)
     light = result.subset(MOTION_KINDS, every)

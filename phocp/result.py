@@ -7,8 +7,10 @@ body frame and ``momentum_world/<body>`` about the world origin; ``q/<joint>``,
 ``kinetic``/``potential`` per body and in total; ``power/<joint>`` (what each drive books:
 its power less what its potential stores), ``power_ext/<body>`` (external wrenches),
 ``power_air/<body>`` (the air's, less what added mass stores), and ``work``, their integral
-since t = 0; ``aero_wrench/<body>`` (N, 6) and ``aero_power/<body>`` the air's wrench and
-power on a body with surfaces (:mod:`phocp.aero`). A joint is named after the body it carries; the test bed's stand
+since t = 0; ``aero_wrench/<body>`` (N, 6) and ``aero_power/<body>`` the air's wrench (body frame,
+about the body's origin) and power on a body with surfaces (:mod:`phocp.aero`), with
+``air_force/<body>`` and ``air_moment/<body>`` (N, 3) its force and its moment about the
+model's centre of mass in the world frame, and ``air_force``, ``air_moment`` their sums. A joint is named after the body it carries; the test bed's stand
 coordinates are ``testbed.x`` ... ``testbed.rx``.
 """
 from __future__ import annotations
@@ -112,7 +114,7 @@ class Result:
         return sum(self.momentum(b, "world") for b in self.bodies)
 
     def q(self, joint: str) -> np.ndarray:
-        """(N,) or (N, dof) coordinates of the joint (rad, or m for a sliding one), relative to its start pose."""
+        """(N,) or (N, dof) coordinates of the joint (rad, or m for a sliding one), 0 at the pose given."""
         return self[f"q/{joint}"]
 
     def qdot(self, joint: str) -> np.ndarray:
@@ -198,8 +200,16 @@ class Result:
             peak = max(np.abs(self.kinetic()).max(), 1e-300)
             lines.append(f"  peak kinetic energy {peak:.4g} J, energy balance "
                          f"{np.abs(self.energy_balance()).max() / peak:.2g} of it")
+        lines += self._air_lines()
+        lines += self._limit_lines()
         for joint, note in m.get("handover", {}).items():
             lines.append(f"  control {joint}: {note}")
+        terms = m.get("objective_terms", [])   # an optimum: its objective term by term
+        if terms:
+            width = max(len(t["term"]) for t in terms)
+            lines.append(f"  objective {m.get('objective', sum(t['value'] for t in terms)):.6g}, by term "
+                         f"(share: of the sum of |value|):")
+            lines += [f"    {t['term']:<{width}}  {t['value']:12.6g}  {100 * t['share']:6.2f} %" for t in terms]
         if "steps" in m:   # a simulation: how hard its integrator worked
             c = m.get("counters", {})
             did = [f"{m['steps']} steps"] + [f"{c[k]} {what}" for k, what in (
@@ -209,6 +219,29 @@ class Result:
             if k in m:
                 lines.append(f"  {k} = {m[k]:g}")
         return "\n".join(lines)
+
+    def weight(self) -> float:
+        """The whole model's weight (N), from the model description saved with the result."""
+        from . import inertia
+        desc = self.meta.get("model_description", {})
+        return float(desc.get("gravity") or 0.0) * sum(inertia.mass(np.asarray(b["inertia"], float))
+                                                       for b in desc.get("bodies", ()))
+
+    def _air_lines(self) -> list[str]:
+        """The air's mean world force and moment (about the centre of mass) over the run."""
+        if "air_force" not in self.data:
+            return []
+        fmt = lambda v: "(" + ", ".join(f"{x:.4g}" for x in v) + ")"  # noqa: E731
+        F, M, W = self["air_force"].mean(axis=0), self["air_moment"].mean(axis=0), self.weight()
+        lines = [f"  mean air force (world) {fmt(F)} N, moment about the centre of mass {fmt(M)} N m"
+                 + (f"; weight {W:.4g} N, mean lift {F[2] / W:.3g} of it" if W > 0 else "")]
+        lines += [f"    {b}: force {fmt(self[f'air_force/{b}'].mean(axis=0))} N, moment "
+                  f"{fmt(self[f'air_moment/{b}'].mean(axis=0))} N m" for b in self.names("air_force")]
+        return lines
+
+    def _limit_lines(self) -> list[str]:
+        """Each joint limit the run crossed (``meta["limit_crossings"]``, from :func:`phocp.simulate`)."""
+        return [f"  {_crossing_text(c)}" for c in self.meta.get("limit_crossings", [])]
 
     def __repr__(self):
         return f"<Result {self.meta.get('model', '?')}: {len(self.t)} samples, " \
@@ -236,6 +269,12 @@ class Result:
         _atomic(path.with_suffix(".json"),
                 lambda f: f.write(json.dumps(meta, indent=1, default=_jsonable).encode()))
         return path
+
+
+def _crossing_text(c: dict) -> str:
+    """One crossing of ``meta["limit_crossings"]`` in words."""
+    return (f"{c['joint']}: {c['quantity']} passes its limit {c['limit']:g} at t = {c['time_s']:g} s "
+            f"({c['value']:.6g} there; {c['samples']} samples outside)")
 
 
 def _jsonable(o):

@@ -45,6 +45,8 @@ from __future__ import annotations
 import math
 import sys
 import time
+import warnings
+from contextlib import contextmanager
 
 import casadi as ca
 import numpy as np
@@ -53,9 +55,9 @@ from . import __version__
 from .assemble import System, assemble
 from .compile import _note, compile_seconds, compiled, compiler, evaluate, library_path
 from .model import Model
-from .result import Result
+from .result import Result, _crossing_text
 
-__all__ = ["simulate", "SimulationError", "SimulationInterrupted"]
+__all__ = ["simulate", "SimulationError", "SimulationInterrupted", "LimitWarning"]
 
 
 class SimulationError(RuntimeError):
@@ -74,6 +76,19 @@ class SimulationInterrupted(KeyboardInterrupt):
         super().__init__(f"simulation interrupted at t = {result.t[-1]:g} s; "
                          f"the result so far is in .result")
         self.result = result
+
+
+class LimitWarning(UserWarning):
+    """A run crossed joint limits of ``model.limits``; ``result.meta["limit_crossings"]`` lists them."""
+
+
+@contextmanager
+def _limits_unwarned():
+    """No :class:`LimitWarning` inside: for the optimiser's own trial runs (scales, first
+    guesses), whose crossings the NLP's bounds then remove."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LimitWarning)
+        yield
 
 
 def _positive(name: str, value) -> float:
@@ -96,6 +111,9 @@ SPARSE_UNKNOWNS = 24  # a stiff model with more unknowns than this: "auto" takes
 # and beam_64 at rtol 3e-9; with the first sample (0.01 s) it took 600 residuals on beam_64,
 # with 1e-6 s two on every beam and flexible wing from N = 16 to 64 (1e-8 s: 287 on beam_16)
 CALC_IC_TIME = 1e-6
+# a sample is outside a joint limit when beyond it by more than this times max(1, |limit|):
+# an optimum riding its bound (IPOPT relaxes bounds by 1e-8) and re-simulated is not a crossing
+LIMIT_TOLERANCE = 1e-6
 
 
 def _auto_method(system: System, x0, u0) -> str:
@@ -249,7 +267,11 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     The result's ``meta`` records the settings the run used, ``meta["steps"]``, the
     integrator's steps over the run, and ``meta["counters"]``, its counters summed over the
     run's segments (:data:`COUNTERS`: right-hand sides, Newton iterations and set-ups, error
-    test and convergence failures), to see where a slow run's time goes. Raises
+    test and convergence failures), to see where a slow run's time goes.
+    ``meta["limit_crossings"]`` lists each side of each joint limit in ``model.limits`` that
+    the sampled motion passes (:func:`limit_crossings`), also named in ``summary()`` and
+    warned of once per run (:class:`LimitWarning`); a model with limits has its outputs
+    computed at the end of the run to check them. Raises
     :class:`SimulationError` (the result so far in ``.result``) when the integrator fails,
     :class:`SimulationInterrupted` likewise on Ctrl-C.
     """
@@ -326,6 +348,10 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
         system._cache[VM_SECONDS] = system._cache.get(VM_SECONDS, 0.0) + time.perf_counter() - start
     status = "complete" if error is None else f"failed at t = {grid[k]:g}"
     res = _collect(system, grid[:k + 1], xs, u_of, meta, start, status, compile)
+    res.meta["limit_crossings"] = crossings = limit_crossings(res, system.model.limits)
+    if crossings:
+        warnings.warn(f"{system.name}: the run crosses {len(crossings)} joint limit(s) of model.limits: "
+                      + "; ".join(map(_crossing_text, crossings)), LimitWarning, stacklevel=2)
     if error is not None:
         reason = str(error).strip().splitlines()[-1] if str(error).strip() else repr(error)
         raise SimulationError(
@@ -336,6 +362,28 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
             f"states' scale (atol below the smallest meaningful state), or a larger max_steps "
             f"(now {max_steps}).", res, grid[k])
     return res
+
+
+def limit_crossings(res: Result, limits: dict) -> list[dict]:
+    """Each side of each limit in ``limits`` (body name -> :class:`phocp.urdf.JointLimits`)
+    that the sampled ``q``, ``qdot`` or ``effort`` of ``res`` passes (by more than
+    :data:`LIMIT_TOLERANCE`), in order of time: ``{joint, quantity, time_s, value, limit,
+    samples}``, the first sample outside, the value there, the limit passed (signed: the
+    rate and effort limits bound both ways) and how many samples are outside."""
+    out = []
+    for joint, lim in limits.items():
+        for quantity, lower, upper in (("q", lim.lower, lim.upper), ("qdot", -lim.velocity, lim.velocity),
+                                       ("effort", -lim.effort, lim.effort)):
+            for limit, sign in ((lower, -1.0), (upper, 1.0)):
+                if not math.isfinite(limit):
+                    continue
+                v = res[f"{quantity}/{joint}"]
+                outside = sign * (v - limit) > LIMIT_TOLERANCE * max(1.0, abs(limit))
+                if outside.any():
+                    k = int(np.argmax(outside))
+                    out.append({"joint": joint, "quantity": quantity, "time_s": float(res.t[k]),
+                                "value": float(v[k]), "limit": float(limit), "samples": int(outside.sum())})
+    return sorted(out, key=lambda c: c["time_s"])
 
 
 def _start_z(system: System, method: str, t: float, x, u) -> np.ndarray | list:

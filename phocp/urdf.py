@@ -15,11 +15,19 @@ merged into the link above it (its frame and primitive visuals carried over), so
 frames and mounting links add no bodies; a massless link on a moving joint stays a
 massless body. Primitive visuals (box, cylinder, sphere) become the body's ``shape``;
 meshes are not read. Joint limits go to ``model.limits`` as :class:`JointLimits` by body
-name (:func:`apply_limits` states them on an ``ocp.Problem``; a missing ``lower`` or
+name (an ``ocp.Problem`` states them as bounds unless made with ``limits=False``, and
+:func:`phocp.simulate` reports where a run crosses them; a missing ``lower`` or
 ``upper``, and a bound of 1e16 or more, what writing puts for none, read as none);
-``<dynamics>`` damping and friction, transmissions and collision geometry are not used. What a tree of phocp joints
-cannot hold is refused, every problem at once, naming the joint: closed loops, planar and
-floating joints, mimic joints, and joints whose ends are missing.
+``<dynamics>`` damping and friction, transmissions and collision geometry are not used.
+The ``phocp:`` elements that writing puts for the air (below) become ``model.atmosphere``
+and ``model.surfaces``. What phocp cannot read is refused, every problem at once, each
+naming the file (or "the URDF text") and the joint or link: XML that is not well formed
+(the line and column where the parser stopped, and the element it was inside); what a
+tree of phocp joints cannot hold (closed loops, planar and floating joints, mimic joints,
+joints whose parent or child link is missing); a link that would move no mass, having no
+``<inertial>``, nor any link it carries, on a joint that is free or driven by an effort
+(a root flying free with no mass anywhere likewise); and ``phocp:`` elements that do not
+make an air or a surface.
 
 Writing (the standard library's XML writer; no extra needed). Each body becomes a link and
 the joint above it a joint of the same name as its child (phocp names a joint after the
@@ -32,7 +40,7 @@ last (``shoulder_rx`` carrying ``shoulder``; no dot, which ``phocp.ocp`` reads a
 ``joint.dof``); reading it back gives these as bodies with the same dynamics. Inertias are
 exact: the ``<inertial>`` origin sits at the centre of mass with the body's axes and the
 full rotational tensor about it (a massless body has none, and reads back merged if its
-joint is fixed). Visuals come from the body's solids
+joint is fixed and it carries no surface). Visuals come from the body's solids
 (``Body.solids``): box and cylinder as themselves, a plate as a box of 1 % of its smaller
 extent thick, a rod as a cylinder of 1 % of its length across, a round ellipsoid as a
 sphere and any other as a box of its extents, a point as a 1 cm sphere. The test bed is
@@ -40,21 +48,32 @@ left out: the file is the tree from the parent down, which a reader bolts to the
 sets free (Pinocchio: ``JointModelFreeFlyer``). A ``<mujoco>`` compiler element, which
 other readers skip, has MuJoCo give the massless links of joint chains 1e-12 kg and
 1e-14 kg m^2 and accept plates at the triangle limit of their inertia (MuJoCo refuses
-both otherwise), and keep the visuals. URDF has no screw joint, drives, air or
-gravity compensation; a screw joint is refused, the rest is not written. Numbers are
-written with every digit (``repr``), so reading the file back gives the same dynamics to
-round-off.
+both otherwise), and keep the visuals. URDF has no screw joint, drives or gravity
+compensation; a screw joint is refused, the rest is not written. The air and the surfaces
+are written as elements of phocp's namespace (``xmlns:phocp="urn:phocp:urdf"``), which
+Pinocchio, yourdfpy and MuJoCo skip: ``<phocp:air density= wind= eps=/>`` and per surface
+``<phocp:surface body= added_mass= rotational= unsteady= span= chord= ...>`` (every field
+of :class:`~phocp.aero.Surface`; its ``root`` in the link frame, moved with it) holding
+``<phocp:coefficients type="ThinAirfoil" aspect_ratio= .../>``, a built-in set by class
+name with its fields. A file cannot hold Python functions: a surface with user
+:class:`~phocp.aero.Coefficients` (or any set but Wang, Dickinson, ThinAirfoil) is left
+out, and a wind that is a function of time (the air is written still), with one warning
+naming each. Numbers are written with every digit (``repr``), so reading the file back
+gives the same dynamics, with the air, to round-off.
 """
 from __future__ import annotations
 
 import io
 import math
+import warnings
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
+from xml.parsers.expat import ErrorString
 
 import numpy as np
 
+from . import aero
 from . import inertia as _inertia
 from . import lie
 from .drives import Drive
@@ -80,8 +99,38 @@ class JointLimits:
 # ---------------------------------------------------------------------------------------
 # reading
 # ---------------------------------------------------------------------------------------
-def _parse(source):
-    """The yourdfpy Robot of a file path or an XML string."""
+def _tag(el) -> str:
+    return f"<{el.tag} name={el.get('name')!r}>" if el.get("name") else f"<{el.tag}>"
+
+
+def _xml(data, where: str, name: str | None) -> ET.Element:
+    """The XML tree of ``data``, or a ModelError naming ``where``, the line and column where
+    the parser stopped and the element it was inside."""
+    parser, inside = ET.XMLPullParser(("start", "end")), []
+    try:
+        parser.feed(data)
+        for event, el in parser.read_events():  # raises a syntax error where the parser stopped
+            if event == "start":
+                inside.append(el)
+            else:
+                inside.pop()
+        parser.close()  # raises for a file that ends inside an element
+        return el
+    except ET.ParseError as exc:
+        line, column = exc.position
+        reason = ErrorString(exc.code)
+    named = [el for el in inside if el.get("name")]
+    if inside:
+        reason += f" inside {_tag(inside[-1])}"
+    if named and named[-1] is not inside[-1]:
+        reason += f" of {_tag(named[-1])}"
+    label = name or (inside[0].get("name") if inside and inside[0].tag == "robot" else None) or "urdf"
+    raise ModelError(label, [f"{where}, line {line}, column {column}: not a readable URDF: {reason}"])
+
+
+def _parse(source, name: str | None):
+    """``(yourdfpy Robot, XML root, where)`` of a file path or an XML string; ``where`` names
+    the file (or the text) in messages."""
     try:
         import yourdfpy
     except ImportError as exc:  # pragma: no cover - the extra is part of the test install
@@ -89,14 +138,15 @@ def _parse(source):
     text = source.lstrip().startswith("<") if isinstance(source, str) else False
     if not text and not Path(source).is_file():
         raise FileNotFoundError(f"from_urdf: no URDF file {str(source)!r} (give a path or the XML text)")
+    where = "the URDF text" if text else str(source)
+    xml = _xml(source if text else Path(source).read_bytes(), where, name)
     try:
         urdf = yourdfpy.URDF.load(io.StringIO(source) if text else str(source),
                                   build_scene_graph=False, load_meshes=False,
                                   load_collision_meshes=False)
-    except Exception as exc:  # lxml and yourdfpy raise several kinds for a bad file
-        what = "the URDF text" if text else str(source)
-        raise ModelError(what, [f"not a readable URDF: {exc}"]) from exc
-    return urdf.robot
+    except Exception as exc:  # yourdfpy raises several kinds for a file that is not a URDF
+        raise ModelError(name or xml.get("name") or "urdf", [f"{where}: not a readable URDF: {exc}"]) from exc
+    return urdf.robot, xml, where
 
 
 def _H(origin) -> np.ndarray:
@@ -145,11 +195,21 @@ def _limits(joint) -> JointLimits | None:
                        val(lim.velocity, math.inf), val(lim.effort, math.inf))
 
 
+def _below_missing(link: str, parent_of: dict, links: set) -> bool:
+    """Whether the links above ``link`` lead up to one the URDF does not have."""
+    seen = set()
+    while link in parent_of and link not in seen:
+        seen.add(link)
+        link = parent_of[link]
+    return link not in links
+
+
 def _tree_problems(robot) -> tuple[list[str], str | None]:
     """Everything that keeps the URDF from being one tree of phocp joints, and its root."""
     problems: list[str] = []
     links = {link.name for link in robot.links}
-    above: dict[str, str] = {}
+    above: dict[str, str] = {}      # link -> the joint above it
+    parent_of: dict[str, str] = {}  # link -> the link above it
     for j in robot.joints:
         if j.type in ("planar", "floating"):
             hint = " (load the robot with floating=True instead)" if j.type == "floating" else ""
@@ -168,7 +228,7 @@ def _tree_problems(robot) -> tuple[list[str], str | None]:
             problems.append(f"joint {j.name!r}: link {j.child!r} is already the child of joint "
                             f"{above[j.child]!r}; a closed loop, which a tree cannot hold")
         else:
-            above[j.child] = j.name
+            above[j.child], parent_of[j.child] = j.name, j.parent
     names = [j.name for j in robot.joints]
     for n in sorted({n for n in names if names.count(n) > 1}):
         problems.append(f"joint {n!r}: name used {names.count(n)} times")
@@ -184,9 +244,10 @@ def _tree_problems(robot) -> tuple[list[str], str | None]:
             if j.parent == p and j.child not in reached:
                 reached.add(j.child)
                 frontier.append(j.child)
-    for link in robot.links:
-        if link.name not in reached and link.name in above:
-            problems.append(f"link {link.name!r}: not connected to the root {roots[0]!r} (its "
+    for link in robot.links:  # those below a missing parent link are reported with it
+        n = link.name
+        if n not in reached and n in above and not _below_missing(n, parent_of, links):
+            problems.append(f"link {n!r}: not connected to the root {roots[0]!r} (its "
                             f"joints form a loop)")
     return problems, roots[0]
 
@@ -204,7 +265,8 @@ class _Walk:
     fixed: set    # names of fixed joints
 
 
-def _walk(robot, root: str) -> _Walk:
+def _walk(robot, root: str, keep=frozenset()) -> _Walk:
+    """The tree from ``root``; a massless link on a fixed joint is merged up unless in ``keep``."""
     links = {link.name: link for link in robot.links}
     G = {n: _link_inertia(link) for n, link in links.items()}
     below: dict[str, list] = {}
@@ -221,7 +283,7 @@ def _walk(robot, root: str) -> _Walk:
             frontier.append(c)
             if j.type == "fixed":
                 w.fixed.add(j.name)
-            if j.type == "fixed" and not np.any(G[c]):  # massless: merged into B
+            if j.type == "fixed" and not np.any(G[c]) and c not in keep:  # massless: merged into B
                 w.owner[c], H_own[c] = B, H_B_c
                 w.shape[B] += [s.seen_from(lie.H_inv(H_B_c)) for s in _link_solids(links[c])]
                 continue
@@ -256,6 +318,26 @@ def _drives(w: _Walk, drives: dict, problems: list[str]) -> dict:
     return given
 
 
+def _mass_problems(w: _Walk, given: dict, floating: bool) -> list[str]:
+    """Links whose DOFs would move no mass: on a joint that is free or driven by an effort
+    (or the root, flying free), with no ``<inertial>`` on them or on any link they carry."""
+    massive = {b: bool(np.any(G)) for b, G in w.inertia.items()}
+    for c, B, *_ in reversed(w.children):  # children before parents
+        massive[B] |= massive[c]
+    out = []
+    if floating and not massive[w.root]:
+        out.append(f"link {w.root!r}: the root flies free (floating=True) but it, and every "
+                   f"link it carries, has no <inertial>")
+    for c, _, _, _, j in w.children:
+        d = given.get(c)
+        effort = d is None or not (d.prescribed or d.coupled or d.input == "acceleration")
+        if j.type in _MOVING and effort and not massive[c]:
+            out.append(f"link {c!r}: no <inertial> on it or on any link it carries, so joint "
+                       f"{j.name!r} above it would move no mass (give it an <inertial>, or a drive "
+                       f"that prescribes the joint's motion)")
+    return out
+
+
 def from_urdf(source, drives: dict | None = None, floating: bool = True, *, gravity: float = 9.80665,
               pose=None, name: str | None = None) -> Model:
     """A :class:`~phocp.Model` of the URDF file (a path) or XML text ``source`` (see the
@@ -265,13 +347,15 @@ def from_urdf(source, drives: dict | None = None, floating: bool = True, *, grav
     (default the world frame); ``name``: the model's (default the robot's). Every problem,
     of the URDF's tree, the drives or the links' numbers (:meth:`Model.validate`), is
     reported at once as a :class:`~phocp.ModelError`."""
-    robot = _parse(source)
+    robot, xml, where = _parse(source, name)
     model_name = name or robot.name or "urdf"
     problems, root = _tree_problems(robot)
     if problems:
-        raise ModelError(model_name, problems)
-    w = _walk(robot, root)
+        raise ModelError(model_name, [f"{where}: {p}" for p in problems])
+    air, parts, problems = _read_air(xml, where)
+    w = _walk(robot, root, keep={p.body for p in parts})
     given = _drives(w, drives or {}, problems)
+    problems += [f"{where}: {p}" for p in _mass_problems(w, given, floating)]
     m = Model(model_name, gravity=gravity)
     m.parent(root, w.inertia[root], pose=pose, shape=w.shape[root] or None)
     for c, B, joint, H_B_c, j in w.children:
@@ -281,6 +365,10 @@ def from_urdf(source, drives: dict | None = None, floating: bool = True, *, grav
             m.limits[c] = lim
     if not floating:
         m.testbed(free=())
+    if air is not None or parts:  # a file of surfaces without air was written in vacuum
+        m.air(air)
+    for p in parts:
+        m.aero(p.body, p.surface, p.coefficients, p.added_mass, p.rotational, p.unsteady)
     try:  # the links' numbers as phocp reads them (inertias, axes, drives), with the above
         m.validate()
     except ModelError as exc:
@@ -294,26 +382,19 @@ def from_urdf(source, drives: dict | None = None, floating: bool = True, *, grav
 # limits on an optimal-control problem
 # ---------------------------------------------------------------------------------------
 def apply_limits(problem, joints=None):
-    """State ``problem.model.limits`` on an ``ocp.Problem`` and return it: each limited
-    joint's range and rate limit as :meth:`~phocp.ocp.Problem.bounds` (not for a joint its
-    drive prescribes: the profile decides its motion) and its effort limit as a path
-    constraint labelled ``"effort limit JOINT"``. ``joints``: only these (default: every
-    joint in ``model.limits``)."""
+    """State ``problem.model.limits`` on an ``ocp.Problem`` and return it, as
+    :meth:`phocp.ocp.Problem.limits` does (a problem states them all by default; this is for
+    one made with ``limits=False``): each limited joint's range and rate limit as bounds
+    (not for a joint its drive prescribes and the optimiser does not control: the profile
+    decides its motion) and its effort limit as a path constraint labelled
+    ``"effort limit JOINT"``; a joint already stated is not stated twice. ``joints``: only
+    these (default: every joint in ``model.limits``)."""
     limits = problem.model.limits
     names = list(limits) if joints is None else list(joints)
     unknown = [n for n in names if n not in limits]
     if unknown:
         raise KeyError(f"apply_limits: {unknown} have no limits; limited joints: {sorted(limits)}")
-    for n in names:
-        lim, drive = limits[n], problem.model.body(n).drive
-        if not (drive is not None and drive.prescribed):
-            q = (lim.lower, lim.upper) if math.isfinite(lim.lower) or math.isfinite(lim.upper) else None
-            qdot = (-lim.velocity, lim.velocity) if math.isfinite(lim.velocity) else None
-            if q is not None or qdot is not None:
-                problem.bounds(n, q=q, qdot=qdot)
-        if math.isfinite(lim.effort):
-            problem.path(lambda s, n=n: s.effort(n), -lim.effort, lim.effort, label=f"effort limit {n}")
-    return problem
+    return problem.limits(*names)
 
 
 # ---------------------------------------------------------------------------------------
@@ -434,12 +515,13 @@ def _joint(robot, name, kind, parent, child, origin, axis, lim: JointLimits | No
 
 def to_string(model: Model) -> str:
     """The model as URDF text (see the module docstring)."""
-    model.validate()
-    problems = [f"body {b.name!r}: URDF has no screw joint" for b in model.bodies
-                if isinstance(b.joint, Screw)]
-    problems += [f"limits of {n!r}: only one-DOF joints of the model carry URDF limits"
-                 for n in model.limits
-                 if n not in model.names or model.body(n).joint is None or model.body(n).joint.dof != 1]
+    try:
+        model.validate()   # its limits on one-DOF joints only, among the rest
+        problems = []
+    except ModelError as exc:   # reported with what URDF cannot hold
+        problems = list(exc.problems)
+    problems += [f"body {b.name!r}: URDF has no screw joint" for b in model.bodies
+                 if isinstance(b.joint, Screw)]
     problems += [f"body {b.name!r}: its joint chain's link {_chain_link(b, k)!r} is the name of "
                  f"another body" for b in model.bodies if isinstance(b.joint, MultiDof)
                  for k in range(b.joint.dof - 1) if _chain_link(b, k) in model.names]
@@ -449,6 +531,7 @@ def to_string(model: Model) -> str:
     order = model.ordered()
     root = order[0]
     E = {root.name: np.eye(4)}  # pose of each body's frame in its URDF link frame
+    shift = {root.name: np.zeros(3)}  # its translation, exactly 0 where the two frames coincide
     _link(robot, root.name, np.asarray(root.inertia, float), root.solids, E[root.name])
     for b in order[1:]:
         steps = _steps(b)
@@ -463,11 +546,16 @@ def to_string(model: Model) -> str:
                    model.limits.get(b.name) if last else None)
             if last:
                 E[b.name] = E_c
+                shift[b.name] = H[:3, :3].T @ (H[:3, 3] - H_P_F[:3, 3])  # H_P_F has H's axes
                 G_F = _inertia.transform(np.asarray(b.inertia, float), lie.H_inv(E_c))
                 _link(robot, child, G_F, b.solids, E_c)
             else:
                 _link(robot, child)
             parent, E_p = child, E_c
+    dropped = _write_air(robot, model, shift)
+    if dropped:
+        warnings.warn(f"to_urdf: model {model.name!r} written without {'; '.join(dropped)}: a URDF "
+                      f"file cannot hold Python functions", stacklevel=2)
     # MuJoCo's reader (other readers skip this element): bound the massless links of joint
     # chains and plates at the triangle limit I3 = I1 + I2 by its tolerances, keep the visuals
     ET.SubElement(ET.SubElement(robot, "mujoco"), "compiler", balanceinertia="true",
@@ -481,3 +569,105 @@ def to_urdf(model: Model, path) -> Path:
     path = Path(path)
     path.write_text('<?xml version="1.0"?>\n' + to_string(model))
     return path
+
+
+# ---------------------------------------------------------------------------------------
+# air: phocp's extension elements (other URDF readers skip elements of other namespaces)
+# ---------------------------------------------------------------------------------------
+_NS = "urn:phocp:urdf"
+_SETS = {c.__name__: c for c in (aero.Wang, aero.Dickinson, aero.ThinAirfoil)}  # written by name
+_OPTIONS = ("added_mass", "rotational", "unsteady")
+_TEXT = ("span_axis", "normal_axis", "chord_axis")  # Surface fields that may be an axis's name
+
+
+def _attrs(obj) -> dict:
+    """A frozen dataclass's fields as XML attributes: text as written, numbers with every digit;
+    None (which reads back as the default) and functions left out."""
+    out = {}
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if v is not None and not callable(v):
+            out[f.name] = v if isinstance(v, str) else str(v) if isinstance(v, (int, np.integer)) else _num(v)
+    return out
+
+
+def _value(f, text: str):
+    """An attribute read back for field ``f``: a number, several as a tuple (also one, if the
+    field's default is a tuple), or text where the field takes an axis's name."""
+    try:
+        vals = [int(t) if t.lstrip("+-").isdigit() else float(t) for t in text.split()]
+    except ValueError:
+        if f.name in _TEXT:
+            return text
+        raise ValueError(f"{f.name}={text!r} is not a number") from None
+    return tuple(vals) if len(vals) != 1 or isinstance(f.default, tuple) else vals[0]
+
+
+def _build(cls, attrs: dict):
+    """A ``cls`` of XML attributes (the missing ones: its defaults)."""
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(attrs) - set(known))
+    if unknown:
+        raise ValueError(f"unknown attribute(s) {unknown}; {cls.__name__} has {sorted(known)}")
+    return cls(**{k: _value(known[k], v) for k, v in attrs.items()})
+
+
+def _read_part(el) -> aero.Part:
+    """A ``phocp:surface`` element as a Part (a ValueError or TypeError saying what is wrong)."""
+    flags = {k: el.get(k, "false") for k in _OPTIONS}
+    bad = [f"{k}={v!r}" for k, v in flags.items() if v not in ("true", "false")]
+    if bad:
+        raise ValueError(f"{', '.join(bad)}: options are 'true' or 'false'")
+    surface = _build(aero.Surface, {k: v for k, v in el.attrib.items() if k not in ("body",) + _OPTIONS})
+    sets = el.findall(f"{{{_NS}}}coefficients")
+    if len(sets) != 1:
+        raise ValueError(f"needs one phocp:coefficients element, has {len(sets)}")
+    kind = sets[0].get("type")
+    if kind not in _SETS:
+        raise ValueError(f"coefficients type {kind!r} is not one of {sorted(_SETS)}")
+    coefficients = _build(_SETS[kind], {k: v for k, v in sets[0].attrib.items() if k != "type"})
+    return aero.Part(el.get("body"), surface, coefficients, **{k: v == "true" for k, v in flags.items()})
+
+
+def _read_air(xml: ET.Element, where: str) -> tuple:
+    """``(Air or None, [Part], problems)`` of the file's ``phocp:`` elements."""
+    parts, problems = [], []
+    for k, el in enumerate(xml.findall(f"{{{_NS}}}surface")):
+        try:
+            parts.append(_read_part(el))
+        except (TypeError, ValueError) as exc:
+            problems.append(f"{where}: phocp:surface {k} on {el.get('body')!r}: {exc}")
+    airs = xml.findall(f"{{{_NS}}}air")
+    if len(airs) > 1:
+        problems.append(f"{where}: {len(airs)} phocp:air elements; a model flies in one air")
+    try:
+        air = _build(aero.Air, airs[0].attrib) if len(airs) == 1 else None
+    except (TypeError, ValueError) as exc:
+        air = None
+        problems.append(f"{where}: phocp:air: {exc}")
+    return air, parts, problems
+
+
+def _write_air(robot: ET.Element, model: Model, shift: dict) -> list[str]:
+    """The model's air and surfaces as ``phocp:`` elements of ``robot``, each surface's root in
+    its link frame (which has the body's axes; ``shift``: the body frame's origin there);
+    returns what a file cannot hold."""
+    dropped = []
+    if model.atmosphere is not None or model.surfaces:
+        robot.set("xmlns:phocp", _NS)
+    if model.atmosphere is not None:
+        ET.SubElement(robot, "phocp:air", _attrs(model.atmosphere))
+        if callable(model.atmosphere.wind):
+            dropped.append("the air's wind, a function of time (written as still air)")
+    for k, part in enumerate(model.surfaces):
+        c = part.coefficients
+        if _SETS.get(type(c).__name__) is not type(c):
+            dropped.append(f"model.surfaces[{k}] on body {part.body!r} (its coefficients are "
+                           f"{type(c).__name__}, not one of {sorted(_SETS)})")
+            continue
+        root = np.asarray(part.surface.root, float) + shift[part.body]
+        el = ET.SubElement(robot, "phocp:surface", body=part.body,
+                           **{o: str(getattr(part, o)).lower() for o in _OPTIONS},
+                           **_attrs(replace(part.surface, root=tuple(root))))
+        ET.SubElement(el, "phocp:coefficients", type=type(c).__name__, **_attrs(c))
+    return dropped

@@ -12,13 +12,18 @@ positions in steps of ``pos_step`` metres (1e-4 of the model's size) and unit qu
 steps of 1/``quat_step`` (1e-4 rad), between which the page interpolates; arrows in steps of
 1/``arrow_step`` of the largest. At most 60 frames a second, 1000 in all and 250 000 numbers
 of motion and arrows keep a page under 2 MB, however long the result and many its bodies
-(three.js is 0.56 MB of it).
+(three.js is 0.56 MB of it). That budget would alias a fast motion (60 frames a second are
+20 a beat at 3 Hz, and fewer in a long page): a wing would jump or seem to stand still. So
+the beat comes first: a page holds at least ``per_beat`` (20) frames per period of the
+fastest oscillation of its solids, read from their poses (every sample, with a warning, if
+the result holds fewer), and warns when it passes 5 MB.
 """
 from __future__ import annotations
 
 import html
 import json
 import re
+import warnings
 from importlib import resources
 from pathlib import Path
 
@@ -30,16 +35,71 @@ _QUAT_STEP = 10000          # attitude to about 1e-4 rad
 _ARROW_STEP = 250           # arrows to 0.4 % of the longest
 _NUMBERS = 250_000          # at most this many numbers of motion and arrows in a page
 _TRAIL_S = 1.0              # the tip trails show the last second
+_STILL = 1e-3               # a body moving less than this of the model's size is still (< 1 px)
+_LARGE = 5e6                # a page past this many bytes gets a warning
 _WRENCHES = (("wrench", "joint"), ("aero_wrench", "air"))
 
 
-def _frames(t, max_frames: int, fps: float) -> np.ndarray:
+def _frames(t, max_frames: int, fps: float, step: float = np.inf) -> np.ndarray:
     """Indices of the samples to store: every k-th, the smallest k that keeps to ``fps`` per
-    second and ``max_frames`` in all; the last sample always kept."""
+    second and ``max_frames`` in all, or the largest that keeps frames at most ``step``
+    seconds apart if that is smaller (never below 1: every sample); the last sample always
+    kept."""
     t = np.asarray(t, dtype=float)
     n = max(2, min(max_frames, int(np.floor((t[-1] - t[0]) * fps)) + 1))
     every = max(1, int(np.ceil((len(t) - 1) / (n - 1))))
+    if len(t) > 1 and np.isfinite(step):
+        every = max(1, min(every, int(np.floor(step / np.diff(t).max() * (1 + 1e-9)))))
     return np.unique(np.r_[np.arange(0, len(t), every), len(t) - 1])
+
+
+def _points(solids) -> np.ndarray:
+    """(M, 3) points that show how a body's solids move, in its frame: each solid's centre
+    and the two ends of each of its axes."""
+    ends = np.r_[np.zeros((1, 3)), np.eye(3), -np.eye(3)]
+    return np.concatenate([(ends * np.asarray(s.size, float) / 2) @ s.pose[:3, :3].T + s.pose[:3, 3]
+                           for s in solids])
+
+
+def _fastest(t, H, drawing, parents) -> tuple[float, str] | None:
+    """The period (s) of the fastest oscillation the page shows and the body that makes it,
+    or None when nothing moves. Per body, its solids' points (:func:`_points`) relative to
+    its nearest drawn ancestor (the root's: its attitude in the world), on a uniform grid,
+    linear trend removed, Hann-windowed; its frequency is the peak of their summed power
+    spectrum, refined to 1/20 of a bin; the fastest body's counts. A body moving less than
+    ``_STILL`` of the model's size is left out. Read from the poses the page draws, so it
+    holds for every result: prescribed, optimised or motor-driven, loaded or not."""
+    t = np.asarray(t, dtype=float)
+    if len(t) < 4 or not t[-1] > t[0]:
+        return None
+    grid = np.linspace(t[0], t[-1], len(t))
+    tau, h = grid - grid[0], grid[1] - grid[0]
+    uniform = np.allclose(t, grid, rtol=0, atol=1e-9 * (t[-1] - t[0]))
+    start = np.concatenate([_points(s) @ H[b][0, :3, :3].T + H[b][0, :3, 3] for b, (s, _) in drawing.items()])
+    size = float(np.ptp(start, axis=0).max())
+    fastest = None
+    for b, (solids, _) in drawing.items():
+        a = parents.get(b)
+        while a is not None and a not in drawing:
+            a = parents.get(a)
+        X_0 = np.einsum("kij,mj->kmi", H[b][:, :3, :3], _points(solids)) + H[b][:, None, :3, 3]
+        X_a = X_0 - H[b][:, None, :3, 3] if a is None else \
+            np.einsum("kji,kmj->kmi", H[a][:, :3, :3], X_0 - H[a][:, None, :3, 3])
+        y = X_a.reshape(len(t), -1)
+        if not uniform:
+            y = np.stack([np.interp(grid, t, c) for c in y.T], axis=1)
+        line = np.polyfit(tau, y, 1)
+        y = y - np.outer(tau, line[0]) - line[1]
+        if not np.ptp(y, axis=0).max() > _STILL * size:
+            continue
+        y = y * np.hanning(len(t))[:, None]
+        k = 1 + int(np.argmax((np.abs(np.fft.rfft(y, axis=0)[1:]) ** 2).sum(axis=1)))
+        f = (k + np.linspace(-0.5, 0.5, 21)) / (len(t) * h)
+        power = (np.abs(np.exp(-2j * np.pi * np.outer(f, tau)) @ y) ** 2).sum(axis=1)
+        period = 1 / float(f[np.argmax(power)])
+        if fastest is None or period < fastest[0]:
+            fastest = (period, b)
+    return fastest
 
 
 def _nice(x: float) -> float:
@@ -48,11 +108,13 @@ def _nice(x: float) -> float:
     return float(max(v for v in (1, 2, 5) if v * e <= x + 1e-12 * e) * e)
 
 
-def _validate(max_frames, fps) -> None:
+def _validate(max_frames, fps, per_beat) -> None:
     if not (isinstance(max_frames, (int, np.integer)) and max_frames >= 2):
         raise ValueError(f"view: max_frames must be an integer of at least 2, got {max_frames!r}")
     if not (np.isfinite(fps) and fps > 0):
         raise ValueError(f"view: fps must be a positive number, got {fps!r}")
+    if not (isinstance(per_beat, (int, np.integer)) and per_beat >= 1):
+        raise ValueError(f"view: per_beat must be an integer of at least 1, got {per_beat!r}")
 
 
 def _framing(corners, H_root, n: int) -> dict:
@@ -102,19 +164,30 @@ def _arrows(result, names, H, idx, half: float) -> list:
     return arrows
 
 
-def scene(result, max_frames: int = 1000, fps: float = 60.0) -> dict:
+def scene(result, max_frames: int = 1000, fps: float = 60.0, per_beat: int = 20) -> dict:
     """What the page draws, as plain numbers: the bodies' solids and tips (from the model
-    description saved with the result), their motion (at most ``fps`` frames a second and
-    ``max_frames`` in all), the wrench arrows, the camera and the grid."""
+    description saved with the result), their motion, the wrench arrows, the camera and
+    the grid. The motion: at most ``fps`` frames a second and ``max_frames`` in all (and
+    250 000 numbers), unless the motion needs more: at least ``per_beat`` frames per period
+    of its fastest oscillation (:func:`_fastest`), or every sample of the result if it holds
+    fewer (then with a warning)."""
     from .viz import _drawing, _solid_geometry
-    _validate(max_frames, fps)
+    _validate(max_frames, fps, per_beat)
     drawing = {b: d for b, d in _drawing(result.meta).items() if f"pose/{b}" in result.data}
     if not drawing:
         raise ValueError("view: the result has no poses of bodies with mass in its model "
                          "description to draw")
     names = list(drawing)
+    parents = {b["name"]: b["parent"] for b in (result.meta.get("model_description") or {}).get("bodies", [])}
+    fastest = _fastest(result.t, {b: result.pose(b) for b in names}, drawing, parents)
+    step = np.inf if fastest is None else fastest[0] / per_beat
+    if fastest is not None and np.diff(result.t).max() > step * (1 + 1e-9):
+        warnings.warn(f"view: the result holds {fastest[0] / np.diff(result.t).max():.1f} samples per "
+                      f"period of its fastest oscillation ({fastest[1]}'s, {fastest[0]:.3g} s), fewer "
+                      f"than the {per_beat} frames asked: the page shows every sample (save it more "
+                      f"densely)", stacklevel=2)
     per_frame = 7 * len(names) + 6 * sum(f"{key}/{b}" in result.data for key, _ in _WRENCHES for b in names)
-    idx = _frames(result.t, min(max_frames, max(2, _NUMBERS // per_frame)), fps)
+    idx = _frames(result.t, min(max_frames, max(2, _NUMBERS // per_frame)), fps, step)
     H = {b: result.pose(b)[idx] for b in names}
     root = names[0]       # the description lists the parent first: the first body drawn
 
@@ -147,8 +220,15 @@ def html_page(result, **kw) -> str:
              "FOLLOW": " checked" if data["follow"] else "",
              "DATA": json.dumps(data, separators=(",", ":")).replace("</", "<\\/"),
              "THREE": _asset("three.min.js"), "VIEWER": _asset("viewer.js")}
-    return re.sub(r"__(TITLE|ROOT|FOLLOW|DATA|THREE|VIEWER)__", lambda m: parts[m.group(1)],
+    page = re.sub(r"__(TITLE|ROOT|FOLLOW|DATA|THREE|VIEWER)__", lambda m: parts[m.group(1)],
                   _asset("viewer.html"))
+    size = len(page.encode("utf-8"))
+    if size > _LARGE:
+        warnings.warn(f"view: the page is {size / 1e6:.1f} MB ({len(data['t'])} frames of "
+                      f"{len(data['bodies'])} bodies, kept for a fast motion's beat): a browser "
+                      f"opens it slowly; a shorter result or fewer frames per beat (per_beat) make "
+                      f"it smaller", stacklevel=2)
+    return page
 
 
 def write(result, path, **kw) -> Path:

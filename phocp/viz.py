@@ -386,6 +386,7 @@ PLOT_NEEDS = {
     "body": ("pose",),
     "momentum": ("momentum",),
     "energy": ("kinetic", "potential", "work", "stored"),
+    "air": ("air_force",),
     "overview": ("q", "pose", "kinetic", "potential", "work", "stored"),
 }
 
@@ -404,6 +405,8 @@ def plot_result(result, what: str = "overview", bodies=None, joints=None):
     """A figure of a result: ``"joints"`` (coordinates, and efforts if saved), ``"body"``
     (position and roll-pitch-yaw of the bodies, default the parent), ``"momentum"`` (angular
     and linear, in the body frame), ``"energy"`` (energies, work and the balance), or
+    ``"air"`` (the air's world force, x, y, z, on each body with surfaces and in total,
+    with the weight beside the vertical one), or
     ``"overview"`` (joints, parent attitude, energy balance). Each kind reads only what it
     draws (:data:`PLOT_NEEDS`); a kind whose data the result lacks raises a ``KeyError``
     naming what is missing."""
@@ -448,8 +451,18 @@ def plot_result(result, what: str = "overview", bodies=None, joints=None):
                     (f"linear momentum of {b} [kg m/s]", {f"p{a}": h[:, 3 + k] for k, a in enumerate("xyz")})]
         return out
 
+    def air():
+        names = result.names("air_force")
+        panels = [(f"air force {a} (world) [N]", {**{n: result[f"air_force/{n}"][:, k] for n in names},
+                                                  "total": result["air_force"][:, k]})
+                  for k, a in enumerate("xyz")]
+        if result.weight() > 0:
+            panels[2][1]["weight"] = np.full_like(result.t, result.weight())
+        return panels
+
     build = {
         "joints": joint_panels,
+        "air": air,
         "body": lambda: [("position [m]", {f"{b} {a}": result.position(b)[:, k]
                                            for b in bodies for k, a in enumerate("xyz")}), attitude()],
         "momentum": momentum,

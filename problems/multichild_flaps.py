@@ -17,7 +17,7 @@ example, plus chosen flaps):
 - body: cylinder along x, 0.73 kg, radius 0.15 m, length 0.70 m, frame at its centre;
 - wings: plates 0.01 kg, span 0.5 m (y), chord 0.2 m, hinged about x at the body surface
   (0, +-0.15, 0), centred 0.40 m out; flap angle ``0.5 cos(2 pi 2 t)`` rad about the hinge
-  (the wing starts at the top of the stroke, at rest), positive down on both sides;
+  (the wing starts at the bottom of the stroke, at rest), positive down on both sides;
 - flaps (chosen): plates 0.002 kg, span 0.2 m, chord 0.08 m, on the wing's trailing edge
   (hinge along the wing's y at x = -0.10 m), flap 1 centred 0.10 m inboard and flap 2
   0.10 m outboard of the wing's centre; flap 1 angle ``+0.3 sin(2 pi 4 t)`` rad, flap 2
@@ -57,11 +57,9 @@ def build(flaps_move: bool = True) -> ph.Model:
     for side, s in SIDES:
         r = BODY["radius"]
         c0 = r + WING["span"] / 2
-        # start at the top of the stroke (angle WING_AMP up): H = exp(S (-A)) H_level
-        S = np.concatenate([(-s, 0, 0), np.cross((0, s * r, 0), (-s, 0, 0))])
-        H0 = lie.exp_twist(S, -WING_AMP) @ ph.pose((0, s * c0, 0))
+        # the pose at angle 0 (level); the profile starts the wing at WING_AMP
         m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=(-s, 0, 0), point=(0, s * r, 0)),
-                inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"), pose=H0,
+                inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"), pose=ph.pose((0, s * c0, 0)),
                 drive=ph.Velocity(profiles.cosine(WING_AMP, WING_FREQ, quantity="angle")))
         for k, dy in FLAP_OFFSETS.items():
             sign = 1.0 if k == "1" else -1.0

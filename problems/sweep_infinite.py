@@ -79,7 +79,7 @@ def angle_values(path: str, t) -> np.ndarray:
 
 
 def sweep0(path: str) -> float:
-    """The sweep angle at t = 0 (joint coordinates start at 0, so it goes into the pose)."""
+    """The sweep angle at t = 0 (the angle profile starts the joint there)."""
     return float(angle_values(path, 0.0)[0][0, 1])
 
 
@@ -87,12 +87,12 @@ def joint_point(side: str) -> np.ndarray:
     return np.array([0.0, BODY_RADIUS if side == "L" else -BODY_RADIUS, 0.0])
 
 
-def wing_pose0(path: str, side: str) -> np.ndarray:
-    """``H_p_c(0)``: the wing centred at y = +-(radius + span / 2), swept by its start angle
-    about the joint."""
+def wing_pose0(path: str, side: str, swept: bool = True) -> np.ndarray:
+    """``H_p_c`` at t = 0: the wing centred at y = +-(radius + span / 2), swept by its start
+    angle about the joint (``swept=False``: at joint angle 0, the pose the model is given)."""
     s = 1.0 if side == "L" else -1.0
-    swept = lie.homogeneous(lie.rot_z(s * sweep0(path)), np.zeros(3))
-    return lie.homogeneous(np.eye(3), joint_point(side)) @ swept \
+    sweep = lie.homogeneous(lie.rot_z(s * sweep0(path) if swept else 0.0), np.zeros(3))
+    return lie.homogeneous(np.eye(3), joint_point(side)) @ sweep \
         @ lie.homogeneous(np.eye(3), (0, s * WING_SPAN / 2, 0))
 
 
@@ -119,7 +119,7 @@ def build(path: str = "eight", free=ph.TESTBED_DOFS) -> ph.Model:
              twist=zero_momentum_twist(path) if len(free) == 6 else None)
     for side, s in (("L", 1.0), ("R", -1.0)):
         r = joint_point(side)
-        H0 = wing_pose0(path, side)
+        H0 = wing_pose0(path, side, swept=False)   # the profiles start the joint at its angles
         drive = ph.Velocity([profiles.sine(s * A, f, p, quantity="angle") for A, f, p in angles(path)])
         m.child(f"wing_{side}", parent="body", joint=ph.Universal(tuple(r), axes=("x", "z")),
                 inertia=inertia.plate(WING_MASS, span=WING_SPAN, chord=WING_CHORD, span_axis="y"),

@@ -20,7 +20,7 @@ Setup (table 5.2 in SI units; shapes and placements chosen where the thesis give
   end; rudder: plate 0.006 kg, 0.20 m up (z) by 0.20 m (x) on the tail's centre line; both
   ``ph.Fixed()``;
 - motion (chosen; the thesis gives none): flap angle ``0.5 cos(2 pi 1 t)`` rad (the
-  wing starts at the top of its stroke, at rest), positive down on both sides; extension
+  wing starts at the bottom of its stroke, at rest), positive down on both sides; extension
   ``EXT (1 - cos(2 pi 2 t)) / 2`` (twice the flap frequency, starting retracted, at rest);
   everything starts at rest, so the robot's momentum is zero and stays zero;
 - 5.4: test bed z only, gravity compensated on every body (without it the body, free in z,
@@ -37,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, profiles, report, viz
 
 THESIS = "5.4, table 5.2, fig 5.11; B.2"
 G0 = 9.80665
@@ -62,10 +62,9 @@ def build(variant: str = "5.4") -> ph.Model:
     m.parent("body", inertia=inertia.cylinder(BODY["mass"], r, BODY["length"], axis="x"))
     for side, s in SIDES:
         axis, point = (-s, 0.0, 0.0), (0.0, s * r, 0.0)
-        S = np.concatenate([axis, np.cross(point, axis)])
-        H0 = lie.exp_twist(S, -FLAP_AMP) @ ph.pose((0, s * (r + WING["span"] / 2), 0))  # top of stroke
+        level = ph.pose((0, s * (r + WING["span"] / 2), 0))  # angle 0; the profile starts it at FLAP_AMP
         m.child(f"wing_{side}", parent="body", joint=ph.Revolute(axis=axis, point=point),
-                inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"), pose=H0,
+                inertia=inertia.plate(WING["mass"], WING["span"], WING["chord"], "y"), pose=level,
                 drive=ph.Velocity(profiles.cosine(FLAP_AMP, FLAP_FREQ, quantity="angle")))
         y0 = WING["span"] / 2 - SUBWING["span"] / 2  # outer ends flush when retracted
         m.child(f"subwing_{side}", parent=f"wing_{side}", joint=ph.Prismatic(axis=(0, s, 0)),

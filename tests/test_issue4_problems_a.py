@@ -138,10 +138,13 @@ def test_no_height_drift(variant):
 def test_prismatic_at_twice_the_flap_frequency():
     res = ph.simulate(transformer.build("5.4"), 2.0, transformer.DT, rtol=1e-10, atol=1e-12)
     ext, flap = res.q("subwing_L"), res.q("wing_L")
-    # fully out at the bottom and top of every stroke, in at mid-stroke
+    # fully out at mid-stroke, in at the stroke's ends, where the flap angle is the profile's
+    # from t = 0 (+-FLAP_AMP: once it ran as FLAP_AMP (cos wt - 1), between 0 and -2 FLAP_AMP)
     for t_out in (0.25, 0.75, 1.25, 1.75):
         assert np.interp(t_out, res.t, ext) == pytest.approx(transformer.EXT, abs=1e-12)
-    assert np.interp(0.5, res.t, flap) == pytest.approx(-2 * transformer.FLAP_AMP, abs=1e-12)
+    for t_end, angle in ((0.0, 1.0), (0.5, -1.0), (1.0, 1.0)):
+        assert np.interp(t_end, res.t, ext) == pytest.approx(0.0, abs=1e-12)
+        assert np.interp(t_end, res.t, flap) == pytest.approx(angle * transformer.FLAP_AMP, abs=1e-12)
 
 
 def test_committed_transformer_summary():

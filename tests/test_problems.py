@@ -35,39 +35,109 @@ NOT_COMPARED: dict[str, str] = {}
 STALENESS = [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n
              for n in PROBLEMS if n not in NOT_COMPARED]
 
-# Wall times, the only numbers a re-run may change at will: matched on the key's own name.
-WALL_TIME = re.compile(r"(sim_)?wall_time(_\w+)?_s|solve_times?_s|build_time_s|assemble_s|simulate_s")
+# Figures of effort, which a re-run may change at will, matched on the key's own name: wall
+# times, and IPOPT's iteration counts, since its path (MUMPS's pivots, the inertia
+# corrections) follows the round-off of the machine. Measured on two machines: 132 against
+# 133 and 101 against 112 iterations to the same optimum, and in robird_flight's
+# continuation 531 against 206 and 58 against 9 to an objective equal to 2e-13. An optimum
+# is compared by its objective and its solution (OPTIMUM_RTOL), its effort by the benchmarks.
+WALL_TIME = re.compile(r"(sim_)?wall_time(_\w+)?_s|solve_times?_s|build_time_s|assemble_s|simulate_s"
+                       r"|(ipopt_)?iterations(_\w+)?")
 # Defects whose exact value is round-off or integration error (energy balance, drift, power
 # residual, mirror mismatch, re-simulation mismatch): a re-run must keep each within a
 # factor DEFECT_FACTOR of the committed size (so a 1e-15 stays about 1e-15, not merely
-# below 1e-6), and an exact zero stays zero. Named physics values that look like defects
-# are compared as values.
-DEFECT = re.compile(r"diff|drift|balance|residual|continuity|mismatch|verify|error|out_of_plane|max_abs")
+# below 1e-6), above a floor of ROUNDOFF times the scale of the quantity it is the
+# round-off of (see _scales); an exact zero stays below that floor. Named physics values
+# that look like defects are compared as values.
+DEFECT = re.compile(r"diff|drift|balance|residual|continuity|mismatch|verify|error|out_of_plane|max_abs|_vs_")
 NOT_DEFECT = {"achieved_verified_deg", "constant_S_twist_error_max", "constant_S_angular_error_max",
               "constant_S_pose_drift_m", "mixed_effort_max_abs", "roll_angle_max_abs_rad",
               "thesis_drift_rel_at_157_s",
               "verify_worst",               # (state, time) of the worst re-simulation error
               "pitch_drift_deg_per_beat",   # robird_flight's pitch drift in flight
-              "com_drift_per_wingbeat_m"}   # sweeping_wing_air: how far the air moves the robot
+              "com_drift_per_wingbeat_m",   # sweeping_wing_air: how far the air moves the robot
+              "subwing_pz_vs_distance_corr"}  # fully_adaptive: a correlation
 # Defects that are not small: an optimum's re-simulation error, the collocation's (robird_flight's
 # coarse grid: 6e-2 in the motor's speed). Any other number past 1e-3 named like a defect is
 # taken for a physics value that must be listed in NOT_DEFECT (test_defects_are_small).
 LARGE_DEFECTS = {"verify_max_abs"}
 DEFECT_FACTOR = 10.0
-# Every other number: the same code and settings reproduce the committed run to the digit
-# on one machine; elsewhere the integrators' tolerances (rtol 1e-8 or tighter) and IPOPT's
-# (1e-8) bound the change, so 1e-6 relative with no absolute floor.
+ROUNDOFF = 1e-12   # a few thousand units of round-off (2.2e-16) of the quantity's scale
+# Every other number: the integrators' tolerances (rtol 1e-8 or tighter) and IPOPT's (1e-8)
+# bound the change, with a hundredfold room for accumulation over a run: VALUE_RTOL of the
+# value itself plus VALUE_RTOL of its quantity's scale, since a number that is small (a roll
+# that symmetry keeps near zero, a lateral force) carries the error of the quantity it is a
+# part of, not its own (on another machine: a roll of -1.34042e-5 rad against -1.34041849e-5).
 VALUE_RTOL = 1e-6
+# An optimum's numbers: IPOPT stops at a scaled KKT error of 1e-8, and where its path differs
+# (above) it stops at another point within that; the optimum's motion, re-simulated through
+# a flight that is not stable, carries the difference on (robird_flight's altitude change
+# over ten beats: 7e-6 of itself between two machines). 1e-4 of the value and its scale.
+OPTIMUM_RTOL = 1e-4
 # Saved motions (result.npz): each array to VALUE_RTOL of its own largest entry.
 # The 3D view (view.html) rounds solids, tips and camera to 6 decimals: one unit of that apart.
 ROUNDED = 1e-6
+# A quantity's scale: the largest of the committed summary's numbers in its unit (read off
+# the key's last unit word: "climb_per_beat_m" is a length, "yaw_deg_per_beat" an angle);
+# a number with no unit word is relative or a count, of scale 1.
+UNITS = {"deg": ("angle", np.pi / 180), "rad": ("angle", 1.0), "mm": ("length", 1e-3), "m": ("length", 1.0),
+         **{u: (u, 1.0) for u in ("s", "J", "N", "Nm", "Ns", "W", "A", "V", "kg", "hz", "Hz")}}
 
 
-def _compare(new, old, path="metrics", key="", floor=0.0, steps=None):
-    """Same keys, the committed value of every number kept (see WALL_TIME, DEFECT, VALUE_RTOL;
-    ``floor`` an absolute tolerance beside VALUE_RTOL). ``steps``: ``{key: width}`` of lists
-    of integer steps, ``width`` per frame, compared to one step; a width of 7 marks frame
-    differences (view.html's motion), compared as their sums."""
+def _unit(key: str):
+    """(dimension, factor to SI) of a key's last unit, or None: its last unit word with the
+    unit words right before it ("roll_rate_rad_s" is an angle per second)."""
+    words = key.split("_")
+    last = next((i for i in reversed(range(len(words))) if words[i] in UNITS), None)
+    if last is None:
+        return None
+    first = last
+    while first > 0 and words[first - 1] in UNITS:
+        first -= 1
+    units = [UNITS[w] for w in words[first:last + 1]]
+    return "/".join(d for d, _ in units), units[0][1]   # SI factors other than the first are 1
+
+
+def _scales(metrics) -> dict:
+    """{dimension: the largest committed number of it, in SI}."""
+    scales: dict = {}
+    for k, v in _numbers(metrics):
+        if (u := _unit(k)) is not None and not WALL_TIME.fullmatch(k):
+            scales[u[0]] = max(scales.get(u[0], 0.0), abs(v) * u[1])
+    return scales
+
+
+def _optimum(metrics) -> bool:
+    """Whether a summary records an optimum (somewhere in it, an IPOPT status)."""
+    return any(k == "ipopt_status" for k, _ in _items(metrics))
+
+
+def _items(d, key=""):
+    """(key, value) of every leaf of nested dicts and lists."""
+    if isinstance(d, dict):
+        for k, v in d.items():
+            yield from _items(v, k)
+    elif isinstance(d, list):
+        for v in d:
+            yield from _items(v, key)
+    else:
+        yield key, d
+
+
+def _scale(key: str, scales: dict) -> float:
+    """The scale of ``key``'s quantity in its own unit (1 for a number with no unit)."""
+    u = _unit(key)
+    return 1.0 if u is None or not scales.get(u[0]) else scales[u[0]] / u[1]
+
+
+def _compare(new, old, path="metrics", key="", floor=0.0, steps=None, scales=None, rtol=VALUE_RTOL):
+    """Same keys, the committed value of every number kept (see WALL_TIME, DEFECT,
+    VALUE_RTOL; ``scales`` as :func:`_scales` of the committed summary, ``floor`` an
+    absolute tolerance beside them, ``rtol`` VALUE_RTOL or OPTIMUM_RTOL). ``steps``:
+    ``{key: width}`` of lists of integer steps, ``width`` per frame, compared to one step; a
+    width of 7 marks frame differences (view.html's motion), compared as their sums."""
+    if scales is None:
+        scales = _scales(old)
     if steps and key in steps and isinstance(old, list):
         x, y = np.reshape(new, (-1, steps[key])), np.reshape(old, (-1, steps[key]))
         if steps[key] == 7:
@@ -77,21 +147,23 @@ def _compare(new, old, path="metrics", key="", floor=0.0, steps=None):
         assert set(new) == set(old), f"{path}: keys {sorted(set(new) ^ set(old))} added or lost"
         for k in old:
             if not WALL_TIME.fullmatch(k):
-                _compare(new[k], old[k], f"{path}.{k}", k, floor, steps)
+                _compare(new[k], old[k], f"{path}.{k}", k, floor, steps, scales, rtol)
     elif isinstance(old, list):
         assert isinstance(new, list) and len(new) == len(old), f"{path}: length {len(new)} against {len(old)}"
         for i, (a, b) in enumerate(zip(new, old)):
-            _compare(a, b, f"{path}[{i}]", key, floor, steps)
-    elif isinstance(old, float) and not isinstance(old, bool):
+            _compare(a, b, f"{path}[{i}]", key, floor, steps, scales, rtol)
+    elif isinstance(old, float):
+        scale = _scale(key, scales)
         if DEFECT.search(key) and key not in NOT_DEFECT:
-            assert abs(new) <= DEFECT_FACTOR * abs(old), f"{path}: {new:.3g} against committed {old:.3g}"
+            assert abs(new) <= DEFECT_FACTOR * abs(old) + ROUNDOFF * scale + floor, \
+                f"{path}: {new:.3g} against committed {old:.3g}"
         else:
-            assert abs(new - old) <= VALUE_RTOL * abs(old) + floor, f"{path}: {new!r} != committed {old!r}"
+            assert abs(new - old) <= rtol * (abs(old) + scale) + floor, f"{path}: {new!r} != committed {old!r}"
     else:
         assert new == old, f"{path}: {new!r} != committed {old!r}"
 
 
-def _compare_arrays(fresh: Path, committed: Path):
+def _compare_arrays(fresh: Path, committed: Path, rtol=VALUE_RTOL):
     with np.load(fresh, allow_pickle=False) as a, np.load(committed, allow_pickle=False) as b:
         assert sorted(a.files) == sorted(b.files), f"{committed}: arrays {sorted(set(a.files) ^ set(b.files))}"
         for k in b.files:
@@ -99,7 +171,7 @@ def _compare_arrays(fresh: Path, committed: Path):
             assert x.shape == y.shape and x.dtype == y.dtype, f"{committed}[{k}]: {x.shape} vs {y.shape}"
             if y.dtype.kind in "fc":
                 err = np.abs(x - y).max(initial=0.0)
-                assert err <= VALUE_RTOL * np.abs(y).max(initial=0.0), f"{committed}[{k}]: off by {err:.3g}"
+                assert err <= rtol * np.abs(y).max(initial=0.0), f"{committed}[{k}]: off by {err:.3g}"
             else:
                 assert np.array_equal(x, y), f"{committed}[{k}]"
 
@@ -126,13 +198,14 @@ def test_committed_results_are_current(name, tmp_path):
     assert committed["command"] == f"phocp run {name}" and not committed["quick"]
     assert cli.main(["run", name, "--no-show", "--no-animation", "--out", str(tmp_path)]) == 0
     fresh = json.loads((tmp_path / "summary.json").read_text())
-    _compare(fresh["metrics"], committed["metrics"])
+    rtol = OPTIMUM_RTOL if _optimum(committed["metrics"]) else VALUE_RTOL
+    _compare(fresh["metrics"], committed["metrics"], scales=_scales(committed), rtol=rtol)
     assert fresh["parameters"] == committed["parameters"]
     assert fresh["settings"] == committed["settings"]
     saved = sorted(p.relative_to(ROOT / "results" / name) for p in (ROOT / "results" / name).rglob("*.npz"))
     assert saved == sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.npz"))
     for rel in saved:
-        _compare_arrays(tmp_path / rel, ROOT / "results" / name / rel)
+        _compare_arrays(tmp_path / rel, ROOT / "results" / name / rel, rtol)
     view = ROOT / "results" / name / "view.html"
     assert view.exists() == (tmp_path / "view.html").exists(), f"{name}: view.html written or not as committed"
     if view.exists():
@@ -144,16 +217,9 @@ def test_the_staleness_check_covers_every_problem():
     assert set(SLOW) <= set(PROBLEMS) and set(NOT_COMPARED) <= set(PROBLEMS)
 
 
-def _numbers(d, key=""):
+def _numbers(d):
     """(key, value) of every float in a summary's metrics, nested dicts and lists included."""
-    if isinstance(d, dict):
-        for k, v in d.items():
-            yield from _numbers(v, k)
-    elif isinstance(d, list):
-        for v in d:
-            yield from _numbers(v, key)
-    elif isinstance(d, float):
-        yield key, d
+    return ((k, v) for k, v in _items(d) if isinstance(v, float))
 
 
 def test_defects_are_small():
@@ -170,16 +236,36 @@ def test_defects_are_small():
 
 
 def test_the_comparison_catches_a_change():
-    """The comparison is not vacuous: it rejects a value off by more than VALUE_RTOL, a
-    defect grown past DEFECT_FACTOR, an exact zero that is no longer zero; it ignores wall
-    times only."""
-    ok = {"yaw_deg": 1.0, "energy_balance_max_rel": 1e-9, "sides_max_diff": 0.0, "wall_time_s": 3.0,
-          "roll_rate_at_end_rad_s": -1.3}
-    _compare(dict(ok, yaw_deg=1.0 + 0.5e-6, energy_balance_max_rel=5e-9, wall_time_s=9.0), ok)
-    for bad in ({"yaw_deg": 1.0 + 2e-6}, {"energy_balance_max_rel": 2e-8}, {"sides_max_diff": 1e-300},
-                {"roll_rate_at_end_rad_s": -1.31}):
+    """The comparison is not vacuous: it rejects a value off by more than VALUE_RTOL of
+    itself and its quantity's scale, a defect grown past DEFECT_FACTOR and the round-off
+    floor, an exact zero grown past that floor; it ignores wall times and iteration counts
+    only, and lets a small number move by the round-off of its quantity's scale."""
+    ok = {"yaw_deg": 1.0, "flap_amplitude_deg": 60.0, "roll_rad": -1.34041849e-5,
+          "energy_balance_max_rel": 1e-9, "sides_max_diff": 0.0, "wall_time_s": 3.0,
+          "roll_rate_at_end_rad_s": -1.3, "ipopt_iterations": 112, "objective": 140.0}
+    _compare(dict(ok, yaw_deg=1.0 + 5e-5, roll_rad=-1.34042e-5, energy_balance_max_rel=5e-9,
+                  sides_max_diff=1e-13, wall_time_s=9.0, ipopt_iterations=531), ok)
+    _compare(dict(ok, objective=140.01), ok, rtol=OPTIMUM_RTOL)
+    for bad in ({"yaw_deg": 1.0 + 1e-4}, {"roll_rad": -1.0e-5}, {"energy_balance_max_rel": 2e-8},
+                {"sides_max_diff": 1e-9}, {"roll_rate_at_end_rad_s": -1.31}):
         with pytest.raises(AssertionError):
             _compare(dict(ok, **bad), ok)
+    with pytest.raises(AssertionError):
+        _compare(dict(ok, objective=140.1), ok, rtol=OPTIMUM_RTOL)
+
+
+def test_the_check_catches_a_changed_parameter(tmp_path, monkeypatch):
+    """A problem re-run with one parameter changed by 1e-4 of itself (the pendulum's length,
+    not recorded where the check reads it) fails the comparison of its metrics and motion."""
+    from phocp.problems import pendulum
+    monkeypatch.setattr(pendulum, "LENGTH", pendulum.LENGTH * (1 + 1e-4))
+    assert cli.main(["run", "pendulum", "--no-show", "--no-animation", "--no-view", "--out", str(tmp_path)]) == 0
+    committed = ROOT / "results" / "pendulum"
+    with pytest.raises(AssertionError):
+        _compare(json.loads((tmp_path / "summary.json").read_text())["metrics"],
+                 json.loads((committed / "summary.json").read_text())["metrics"])
+    with pytest.raises(AssertionError):
+        _compare_arrays(tmp_path / "result.npz", committed / "result.npz")
 
 
 def test_every_problem_has_committed_results():

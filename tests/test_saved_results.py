@@ -28,7 +28,9 @@ def test_committed_result_draws_every_kind_it_has_data_for(path):
     import matplotlib.pyplot as plt
     res = ph.load_result(path)
     key = f"{path.parent.name}/{path.name}"
-    expected = KINDS.get(key, list(viz.PLOT_NEEDS))
+    desc = res.meta["model_description"]
+    in_air = bool(desc.get("air") and desc.get("surfaces"))   # an air model's result draws its air
+    expected = KINDS.get(key, [k for k in viz.PLOT_NEEDS if k != "air" or in_air])
     assert res.plot_kinds() == expected
     for kind in viz.PLOT_NEEDS:
         if kind in expected:

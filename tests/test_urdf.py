@@ -17,12 +17,14 @@ import importlib
 import importlib.metadata
 import math
 import xml.etree.ElementTree as ET
+from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 import pytest
 
 import phocp as ph
-from phocp import inertia, lie, ocp
+from phocp import aero, inertia, lie, ocp
 from phocp.cli import problems
 from phocp.urdf import JointLimits, _rpy, apply_limits
 
@@ -293,13 +295,18 @@ def chain_label(model: ph.Model, label: str) -> str:
     return f"{kind}:{body}" if k == j.dof - 1 else f"{kind}:{body}_{j.dofs[k]}"
 
 
-def world_solids(model: ph.Model) -> list:
-    """Every body's solids in the world at q = 0: (body, kind, size, H_0_s), sorted."""
+def world_frames(model: ph.Model) -> dict:
+    """Every body's pose in the world at q = 0, ``H_0_b`` by name."""
     H = {}
-    out = []
     for b in model.ordered():
         H[b.name] = b.pose if b.parent is None else H[b.parent] @ b.pose
-        out += [(b.name, s.kind, s.size, H[b.name] @ s.pose) for s in b.solids]
+    return H
+
+
+def world_solids(model: ph.Model) -> list:
+    """Every body's solids in the world at q = 0: (body, kind, size, H_0_s), sorted."""
+    H = world_frames(model)
+    out = [(b.name, s.kind, s.size, H[b.name] @ s.pose) for b in model.bodies for s in b.solids]
     return sorted(out, key=lambda s: (s[0], s[1], s[2]))
 
 
@@ -326,9 +333,10 @@ def _model(name):
 def test_problem_model_round_trip(name, tmp_path):
     """Export, import: the tree under the original's test bed has the same M and b at a random
     state to 1e-12 (MultiDof coordinates read from their chains), yourdfpy's validation passes,
-every body keeps its name,
-    solids land where they were (as their URDF stand-ins: a plate as a thin box...), and Pinocchio's reading
-    of the file, free-flying, has the original's free-flying mass matrix and bias to 1e-10."""
+    every body keeps its name, solids land where they were (as their URDF stand-ins: a plate
+    as a thin box...), the air and the surfaces come back (each root at the same point in the
+    world), and Pinocchio's reading of the file, free-flying, has the original's free-flying
+    mass matrix and bias to 1e-10."""
     m0 = _model(name)
     path = m0.to_urdf(tmp_path / f"{name}.urdf")
     assert yourdfpy.URDF.load(str(path), load_meshes=False).validate()  # the parser's own checks
@@ -351,6 +359,13 @@ every body keeps its name,
     for (n0, k0, z0, H0), (n1, k1, z1, H1) in zip(w0, w1):
         assert n0 == n1 and (k1, z1) == as_written(k0, z0)
         np.testing.assert_allclose(H1, H0, atol=1e-12)
+
+    assert m1.atmosphere == m0.atmosphere and len(m1.surfaces) == len(m0.surfaces)
+    F0, F1 = world_frames(m0), world_frames(m1)
+    for p0, p1 in zip(m0.surfaces, m1.surfaces):  # the same but the root, in a moved link frame
+        assert replace(p1, surface=replace(p1.surface, root=p0.surface.root)) == p0
+        r0, r1 = (F[p.body] @ np.r_[p.surface.root, 1] for F, p in ((F0, p0), (F1, p1)))
+        np.testing.assert_allclose(r1, r0, atol=1e-12)
 
     pm = pin_model(str(path), floating=True)
     pm.gravity.linear = np.array([0.0, 0.0, -m0.gravity])
@@ -463,3 +478,163 @@ def test_mujoco_reads_exported_models(name, tmp_path):
     M, b = (np.array(v) for v in sys.residual_jac(0.0, x, np.zeros(0)))
     assert np.abs(M_mj[np.ix_(dofs, dofs)] - M).max() <= 1e-10 * np.abs(M).max()
     assert np.abs(data.qfrc_bias[dofs] - b.ravel()).max() <= 1e-10 * max(1.0, np.abs(b).max())
+
+
+# ---------------------------------------------------------------------------------------
+# malformed URDF: refused, naming the file, the line and the element
+# ---------------------------------------------------------------------------------------
+def _refusal(tmp_path, text, **kw) -> tuple[ph.ModelError, str]:
+    """The ModelError of reading ``text`` from a file, and the file's path."""
+    path = tmp_path / "bad.urdf"
+    path.write_text(text)
+    with pytest.raises(ph.ModelError) as err:
+        ph.from_urdf(path, **kw)
+    return err.value, str(path)
+
+
+def test_mismatched_tag_names_file_line_and_element(tmp_path):
+    """A closing tag that does not match: the file, the line the XML parser stopped on and the
+    element left open are named; nothing is loaded."""
+    text = "<robot name='r'>\n" + _link("a") + "\n" + _link("b").replace("</link>", "</lnk>") + "\n</robot>"
+    err, path = _refusal(tmp_path, text)
+    assert path in str(err) and "line 3," in str(err) and "mismatched tag" in str(err)
+    assert "<link name='b'>" in str(err) and len(err.problems) == 1
+
+
+def test_unclosed_tag_names_file_line_and_element(tmp_path):
+    """A link never closed: the parser stops at ``</robot>`` on line 4, inside link 'b'."""
+    text = "<robot name='r'>\n" + _link("a") + "\n" + _link("b").replace("</link>", "") + "\n</robot>"
+    err, path = _refusal(tmp_path, text)
+    assert path in str(err) and "line 4," in str(err) and "<link name='b'>" in str(err)
+
+
+def test_truncated_file_names_file_line_and_element(tmp_path):
+    """A file cut off inside an element: the end of the file is where the parser stopped."""
+    err, path = _refusal(tmp_path, "<robot name='r'>\n" + _link("a") + "\n<link name='b'>\n")
+    assert path in str(err) and "line 4," in str(err) and "<link name='b'>" in str(err)
+
+
+def test_joint_with_missing_parent_link_named_with_file(tmp_path):
+    """A joint whose parent link does not exist: the file, the joint and the link are named,
+    and its child is not also reported as a loop."""
+    text = ("<robot name='r'>" + _link("a") + _link("b") + _joint("j", "continuous", "nowhere", "b")
+            + "</robot>")
+    err, path = _refusal(tmp_path, text)
+    assert err.problems == [f"{path}: joint 'j': parent link 'nowhere' is not in the URDF"]
+
+
+def test_joint_with_missing_child_link_named_with_file(tmp_path):
+    """A joint whose child link does not exist: the file, the joint and the link are named."""
+    text = "<robot name='r'>" + _link("a") + _joint("j", "continuous", "a", "ghost") + "</robot>"
+    err, path = _refusal(tmp_path, text)
+    assert err.problems == [f"{path}: joint 'j': child link 'ghost' is not in the URDF"]
+
+
+def test_free_link_without_inertial_refused(tmp_path):
+    """Links without ``<inertial>`` on free joints (a DOF that moves no mass) are refused
+    together with a bad drive key, each naming the file, the link and its joint; with a drive
+    that prescribes the joint's motion, or a massive link below it, the same links are read."""
+    text = ("<robot name='r'>" + _link("a") + _link("b", 0) + _link("c", 0) + _link("d", 0) + _link("e")
+            + _joint("jb", "continuous", "a", "b") + _joint("jc", "prismatic", "a", "c")
+            + _joint("jd", "revolute", "a", "d") + _joint("je", "fixed", "d", "e") + "</robot>")
+    err, path = _refusal(tmp_path, text, drives={"nowhere": ph.SpringDamper(1.0, 0.0)})
+    assert len(err.problems) == 3 and "'nowhere' is neither" in str(err)
+    for link, joint in (("b", "jb"), ("c", "jc")):
+        assert any(p.startswith(f"{path}: link {link!r}: no <inertial>") and f"joint {joint!r}" in p
+                   for p in err.problems), link
+    m = ph.from_urdf(tmp_path / "bad.urdf", drives={"jb": ph.Velocity(ph.profiles.sine(0.5, 1.0)),
+                                                    "jc": ph.Velocity(ph.profiles.sine(0.1, 1.0))})
+    assert m.names == ["a", "b", "c", "d", "e"]
+
+
+def test_free_root_without_any_mass_refused(tmp_path):
+    """A free-flying robot of links without ``<inertial>``: refused naming the root; bolted
+    down it needs no mass."""
+    err, path = _refusal(tmp_path, "<robot name='r'><link name='a'/></robot>")
+    assert err.problems == [f"{path}: link 'a': the root flies free (floating=True) but it, and "
+                            f"every link it carries, has no <inertial>"]
+    assert ph.from_urdf(tmp_path / "bad.urdf", floating=False).names == ["a"]
+
+
+# ---------------------------------------------------------------------------------------
+# air: surfaces and the atmosphere as phocp extension elements
+# ---------------------------------------------------------------------------------------
+FLAP = {"wing_L": ph.Velocity(ph.profiles.sine(0.6, 5.0)), "wing_R": ph.Velocity(ph.profiles.sine(-0.6, 5.0))}
+OFF_AXIS = (0.0, -0.08 + 0.03, 0.0)  # wing_R's frame in its URDF link frame (moved onto its axis)
+
+
+def flyer(coefficients_R=None, wind=(-3.0, 0.0, 0.5)) -> ph.Model:
+    """A free body with two flapping wings and three surfaces of different sets and options;
+    wing_R's frame sits off its hinge, so its URDF link frame is moved (by ``-OFF_AXIS``)."""
+    m = ph.Model("flyer")
+    m.parent("body", inertia.box(0.3, (0.2, 0.06, 0.04)))
+    m.child("wing_L", "body", ph.Revolute((1, 0, 0), (0, 0.03, 0)), inertia.plate(0.02, 0.3, 0.1),
+            pose=ph.pose((0, 0.03, 0)), drive=FLAP["wing_L"])
+    m.child("wing_R", "body", ph.Revolute((1, 0, 0), (0, -0.03, 0)), inertia.plate(0.02, 0.3, 0.1),
+            pose=ph.pose((0, -0.08, 0)), drive=FLAP["wing_R"])
+    m.air(aero.Air(density=1.2, wind=wind, eps=2e-3))
+    m.aero("wing_L", aero.Surface(span=0.3, chord=(0.12, 0.06), root=(0, 0.01, 0), strips=5),
+           coefficients=aero.Dickinson(), added_mass=True, unsteady=True)
+    m.aero("wing_R", aero.Surface(span=0.25, chord=0.1, span_axis="-y", normal_axis=(0, 0, 1),
+                                  root=(0.01, -0.02, 0.0), strips=4, chord_axis="x"),
+           coefficients=coefficients_R or aero.ThinAirfoil(aspect_ratio=3.0, stall_deg=20.0), rotational=True)
+    m.aero("body", aero.Surface(span=0.2, chord=0.05, span_axis="x", normal_axis="z", strips=1),
+           coefficients=aero.Wang())
+    return m
+
+
+def states(model) -> dict:
+    """Every state's trajectory over 0.2 s at tight tolerances, by name."""
+    sys = ph.assemble(model)
+    x = ph.simulate(sys, 0.2, dt=0.01, rtol=1e-11, atol=1e-13).data["x"]
+    return dict(zip(sys.x_names, x.T))  # x: one row per sample
+
+
+def test_air_round_trip(tmp_path):
+    """The air and every surface, with their options and coefficient sets, are written as
+    phocp: elements and read back equal field by field (wing_R's root in its moved link
+    frame); the two models fly the same 0.2 s to the integrator's tolerance; Pinocchio,
+    yourdfpy and MuJoCo read the file as before."""
+    m0 = flyer()
+    path = m0.to_urdf(tmp_path / "flyer.urdf")
+    m1 = ph.from_urdf(path, drives=FLAP)
+    assert m1.atmosphere == m0.atmosphere
+    assert [p.body for p in m1.surfaces] == ["wing_L", "wing_R", "body"]
+    moved = replace(m0.surfaces[1].surface, root=tuple(np.add(m0.surfaces[1].surface.root, OFF_AXIS)))
+    assert m1.surfaces == [m0.surfaces[0], replace(m0.surfaces[1], surface=moved), m0.surfaces[2]]
+    assert type(m1.surfaces[1].surface.normal_axis) is tuple and m1.surfaces[1].surface.span_axis == "-y"
+    x0, x1 = states(m0), states(m1)
+    assert sorted(x0) == sorted(x1) and any(n.startswith("lag:") for n in x0)
+    for n in x0:
+        assert np.abs(x1[n] - x0[n]).max() <= 1e-8 * max(1.0, np.abs(x0[n]).max()), n
+    assert pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer()).nv == 8
+    assert yourdfpy.URDF.load(str(path), load_meshes=False).validate()
+    mujoco = pytest.importorskip("mujoco")
+    assert mujoco.MjModel.from_xml_path(str(path)).nv == 2
+
+
+def test_unwritable_air_warns_and_drops_only_it(tmp_path):
+    """User coefficient functions and a wind of time cannot be written: one warning names the
+    surface, its body and the wind; the other surfaces and the air's numbers are written."""
+    user = aero.Coefficients(cl=lambda a: 2 * ca.sin(a), cd=lambda a: 1 - ca.cos(2 * a))
+    m0 = flyer(coefficients_R=user, wind=lambda t: (ca.sin(t), 0.0, 0.0))
+    with pytest.warns(UserWarning, match=r"model.surfaces\[1\] on body 'wing_R'") as caught:
+        path = m0.to_urdf(tmp_path / "flyer.urdf")
+    (message,) = [str(w.message) for w in caught]
+    assert "the air's wind, a function of time" in message and "surfaces[0]" not in message
+    m1 = ph.from_urdf(path)
+    assert m1.surfaces == [m0.surfaces[0], m0.surfaces[2]]
+    assert m1.atmosphere == aero.Air(density=1.2, wind=(0.0, 0.0, 0.0), eps=2e-3)
+
+
+def test_bad_air_elements_reported_at_once(tmp_path):
+    """A surface of an unknown coefficient set, one with a span that is no number and a
+    second air are refused together, each naming the file and the surface's body."""
+    text = flyer().to_urdf(tmp_path / "ok.urdf").read_text()
+    text = text.replace('type="Wang"', 'type="Jones"').replace('span="0.3"', 'span="wide"')
+    text = text.replace("</robot>", '<phocp:air density="1.0"/></robot>')
+    err, path = _refusal(tmp_path, text)
+    msg = str(err)
+    assert len(err.problems) == 3 and msg.count(path) == 3
+    assert "on 'body'" in msg and "'Jones'" in msg and "on 'wing_L'" in msg and "'wide'" in msg
+    assert "phocp:air" in msg

@@ -17,16 +17,17 @@ CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 TIMES = (0.1, 0.35)
 
 
-def _model():
-    """A body sliding along x at 1 m/s on the test bed (the mirror-image wings pull it
-    neither way), flapping two wings through about 110 degrees, under gravity."""
+def _model(frequencies=(1.0, 1.0)):
+    """A body sliding along x at 1 m/s on the test bed (mirror-image wings at one frequency
+    pull it neither way), flapping two wings through about 110 degrees, under gravity:
+    wing_L and wing_R at ``frequencies`` (Hz)."""
     m = ph.Model("flap_view", gravity=9.81)
     m.parent("body", inertia=inertia.cylinder(0.73, radius=0.15, length=0.70, axis="x"),
              twist=(0, 0, 0, 1.0, 0, 0))
-    for side, s in (("L", 1.0), ("R", -1.0)):
+    for side, s, f in (("L", 1.0, frequencies[0]), ("R", -1.0, frequencies[1])):
         m.child(f"wing_{side}", "body", ph.Revolute((-s, 0, 0), (0, s * 0.15, 0)),
                 inertia.plate(0.01, span=0.5, chord=0.2, span_axis="y"), pose=ph.pose((0, s * 0.40, 0)),
-                drive=ph.Velocity(profiles.sine(amplitude=6.0, frequency=1.0)))
+                drive=ph.Velocity(profiles.sine(amplitude=6.0 * f, frequency=f)))
     return m.testbed(free=("x",))
 
 
@@ -44,6 +45,11 @@ def _decoded(scene, n):
                   [s * (x * y + z * w), 1 - s * (x * x + z * z), s * (y * z - x * w)],
                   [s * (x * z - y * w), s * (y * z + x * w), 1 - s * (x * x + y * y)]])
     return m[:, :3] * scene["pos_step"], np.moveaxis(R, 2, 0)
+
+
+def _scene_of(page):
+    """The scene a written page embeds."""
+    return json.loads(re.search(r'id="phocp-data">(.*?)</script>', page.read_text(), re.S).group(1))
 
 
 def test_scene_stores_the_motion_to_its_quantisation(res):
@@ -95,14 +101,15 @@ def test_scene_refuses_a_result_it_cannot_draw(res):
         viewer.scene(res, max_frames=1)
     with pytest.raises(ValueError, match="fps must be a positive number, got 0"):
         viewer.scene(res, fps=0)
+    with pytest.raises(ValueError, match="per_beat must be an integer of at least 1, got 0"):
+        viewer.scene(res, per_beat=0)
 
 
 def test_phocp_view_writes_a_small_page(res, tmp_path, capsys):
     res.subset(("pose",), 1).save(tmp_path / "result")
     assert cli.main(["view", str(tmp_path)]) == 0
-    page = (tmp_path / "view.html").read_text()
-    assert "three.js r187" in page
-    data = json.loads(re.search(r'id="phocp-data">(.*?)</script>', page, re.S).group(1))
+    assert "three.js r187" in (tmp_path / "view.html").read_text()
+    data = _scene_of(tmp_path / "view.html")
     assert data["arrows"] == [] and len(data["bodies"]) == 3
     assert res.show(tmp_path / "shown.html") == tmp_path / "shown.html"
     assert cli.main(["view", str(tmp_path / "missing")]) == 2
@@ -113,8 +120,7 @@ def test_save_motion_writes_the_view_with_the_wrenches_unless_told_not_to(res, t
     from phocp import report
     args = report.parse_args("flap_view", ["--quick", "--out", str(tmp_path / "a")])
     report.save_motion(args, res, samples=40)
-    page = (tmp_path / "a" / "view.html").read_text()
-    data = json.loads(re.search(r'id="phocp-data">(.*?)</script>', page, re.S).group(1))
+    data = _scene_of(tmp_path / "a" / "view.html")
     assert np.allclose(data["t"], res.t[::4]) and len(data["arrows"]) == 5   # at most 60 a second
     args = report.parse_args("flap_view", ["--quick", "--no-view", "--out", str(tmp_path / "b")])
     report.save_motion(args, res, samples=40)
@@ -152,26 +158,87 @@ def test_the_bundle_has_every_three_class_the_viewer_uses():
     assert f"three@{version}" in (assets / "three.min.js").read_text()[:200]
 
 
-def test_a_page_stays_under_two_megabytes_however_many_bodies_and_seconds(tmp_path):
-    """20 s of flapping at 100 samples a second; then 40 bodies tumbling at random with
-    random wrenches, the worst case for the frame-to-frame differences the page stores."""
+def test_a_fast_wingbeat_gets_twenty_frames_a_beat_a_slow_one_sixty_a_second(tmp_path, recwarn):
+    """Left wing at 25 Hz, right at 5 Hz, sampled every millisecond: 60 frames a second
+    would be 2.4 a beat of the left wing (it would seem to jump or stand still); the page
+    keeps at least 20 per beat of the fastest wing, also from a saved result holding only
+    the poses (``phocp view``). The same model flapping at 1 Hz keeps 60 a second."""
+    fast = ph.simulate(_model((25.0, 5.0)), 1.0, 1e-3)
+    from phocp.viz import _drawing
+    drawing = _drawing(fast.meta)
+    period, body = viewer._fastest(fast.t, {b: fast.pose(b) for b in drawing}, drawing,
+                                   {"body": None, "wing_L": "body", "wing_R": "body"})
+    assert body == "wing_L" and abs(1 / period - 25) < 0.05     # the drive's, to 1/20 of a 1 Hz bin
+    fast.subset(("pose",)).save(tmp_path / "result")
+    assert cli.main(["view", str(tmp_path)]) == 0
+    for page in (viewer.write(fast, tmp_path / "fast.html"), tmp_path / "view.html"):
+        t = np.asarray(_scene_of(page)["t"])
+        assert t[0] == 0 and t[-1] == 1 and np.diff(t).max() <= 1 / 25 / 20 + 1e-5, page   # t to 1e-5 s
+        assert len(t) >= 20 * 25 and page.stat().st_size < 2e6
+    assert not [w for w in recwarn if "view" in str(w.message)]
+    slow = ph.simulate(_model((1.0, 1.0)), 1.0, 1e-3)
+    t = np.asarray(_scene_of(viewer.write(slow, tmp_path / "slow.html"))["t"])
+    assert np.allclose(t, np.r_[slow.t[::17], 1.0])                  # 60 a second, as before
+
+
+def test_a_result_sampled_too_coarsely_for_its_beat_shows_every_sample_and_says_so():
+    fast = ph.simulate(_model((25.0, 5.0)), 1.0, 1e-3).subset(every=4)      # 10 samples a beat
+    with pytest.warns(UserWarning, match=r"holds 10\.0 samples per period of its fastest oscillation "
+                                         r"\(wing_L's, 0\.04 s\), fewer than the 20 frames asked"):
+        sc = viewer.scene(fast)
+    assert np.allclose(sc["t"], fast.t)
+
+
+def _tumbling(seconds: float, smooth: bool):
+    """40 bodies in a chain with random wrenches, 100 samples a second: tumbling at random
+    each sample (the worst case for the frame-to-frame differences the page stores), or
+    ``smooth``: turning at up to 0.2 turns a second about random axes and swaying at up
+    to 0.2 Hz (a slow motion)."""
     from scipy.spatial.transform import Rotation
-    long = ph.simulate(_model(), 20.0, 0.01)
-    assert viewer.write(long, tmp_path / "flap.html").stat().st_size < 2e6
     m = ph.Model("tumbling", gravity=0)
     m.parent("b0", inertia.box(1.0, (0.1, 0.2, 0.3)))
     for i in range(1, 40):
         m.child(f"b{i}", f"b{i - 1}", ph.Revolute((0, 0, 1)), inertia.plate(0.1, 0.3, 0.1), pose=ph.pose((0, 0.3 * i, 0)))
     rng = np.random.default_rng(3)
-    t = np.linspace(0, 20, 2001)
+    t = np.linspace(0, seconds, int(100 * seconds) + 1)
     data = {}
     for b in m.names:
         H = np.tile(np.eye(4), (len(t), 1, 1))
-        H[:, :3, :3] = Rotation.random(len(t), random_state=rng).as_matrix()
-        H[:, :3, 3] = rng.normal(size=(len(t), 3))
+        if smooth:
+            w = rng.normal(size=3)
+            w *= 2 * np.pi * 0.2 * rng.uniform() / np.linalg.norm(w)
+            H[:, :3, :3] = (Rotation.from_rotvec(np.outer(t, w)) * Rotation.random(random_state=rng)).as_matrix()
+            H[:, :3, 3] = rng.normal(size=3) * np.sin(2 * np.pi * 0.2 * rng.uniform(size=3) * t[:, None]
+                                                      + rng.uniform(0, 2 * np.pi, 3))
+        else:
+            H[:, :3, :3] = Rotation.random(len(t), random_state=rng).as_matrix()
+            H[:, :3, 3] = rng.normal(size=(len(t), 3))
         data[f"pose/{b}"], data[f"wrench/{b}"] = H, rng.normal(size=(len(t), 6))
-    size = viewer.write(ph.Result(t, data, {"model_description": m.describe()}), tmp_path / "tumbling.html")
-    assert size.stat().st_size < 2e6, size.stat().st_size
+    return ph.Result(t, data, {"model_description": m.describe()})
+
+
+def test_a_slow_page_stays_under_two_megabytes_however_many_bodies_and_seconds(tmp_path, recwarn):
+    """20 s of flapping at 1 Hz, 100 samples a second; then 40 bodies tumbling slowly with
+    random wrenches: 250 000 numbers of motion and arrows (480 frames of 520) bound it."""
+    long = ph.simulate(_model(), 20.0, 0.01)
+    assert viewer.write(long, tmp_path / "flap.html").stat().st_size < 2e6
+    tumbling = _tumbling(20.0, smooth=True)
+    page = viewer.write(tumbling, tmp_path / "tumbling.html")
+    assert page.stat().st_size < 2e6, page.stat().st_size
+    assert np.allclose(_scene_of(page)["t"], tumbling.t[::5])       # every 5th: 401 frames
+    assert not [w for w in recwarn if "view" in str(w.message)]
+
+
+def test_a_page_past_five_megabytes_warns_with_its_size(tmp_path):
+    """Tumbling at random each sample is an oscillation of two samples: the page keeps every
+    one (3001 frames of 40 bodies, past the 250 000 numbers) and says how large it is."""
+    with pytest.warns(UserWarning) as caught:
+        page = viewer.write(_tumbling(30.0, smooth=False), tmp_path / "tumbling.html")
+    size = page.stat().st_size
+    assert size > 5e6 and len(_scene_of(page)["t"]) == 3001
+    messages = [str(w.message) for w in caught]
+    assert f"view: the page is {size / 1e6:.1f} MB (3001 frames of 40 bodies" in "\n".join(messages), messages
+    assert any("fewer than the 20 frames asked" in m for m in messages)
 
 
 # -- in the browser -------------------------------------------------------------------------

@@ -19,17 +19,33 @@ __all__ = ["Context"]
 _AXES = {"roll": 0, "pitch": 1, "yaw": 2}
 
 
-def _interval(v, what: str, problems: list[str]):
-    if v is None:
-        return None
+def _bounds(what: str, problems: list[str], lower, upper=None):
+    """``(lower, upper)`` as float arrays if some value lies in ``[lower, upper]`` (with
+    ``upper=None``: the target ``lower`` itself), else None with the reason in ``problems``,
+    naming ``what`` and both numbers. -inf below and +inf above mean "no bound on this
+    side"; NaN, a lower bound of +inf, an upper bound of -inf and a lower bound above the
+    upper admit no value (IPOPT would fail on them as an ill-posed problem), and a target
+    must be finite."""
+    target = upper is None
     try:
-        lo, hi = (float(v[0]), float(v[1]))
-    except (TypeError, ValueError, IndexError):
-        problems.append(f"{what}: expected (lower, upper), got {v!r}")
+        lo, hi = (np.asarray(v, float) for v in (lower, lower if target else upper))
+        np.broadcast(lo, hi)
+    except (TypeError, ValueError):
+        problems.append(f"{what}: expected {'a number' if target else 'numbers (lower, upper)'}, got "
+                        f"{lower!r}{'' if target else f', {upper!r}'}")
         return None
-    if not lo <= hi:
-        problems.append(f"{what}: lower bound {lo} is above the upper {hi}")
-    return lo, hi
+    if target:
+        why = None if np.isfinite(lo).all() else "a target must be a finite number"
+    else:
+        why = ("NaN is no bound" if np.isnan(lo).any() or np.isnan(hi).any() else
+               "a lower bound of +inf admits no value (no lower bound is -inf)" if (lo == np.inf).any() else
+               "an upper bound of -inf admits no value (no upper bound is +inf)" if (hi == -np.inf).any() else
+               "the lower bound is above the upper" if (lo > hi).any() else None)
+    if why is None:
+        return lo, hi
+    show = [str(v.tolist()) for v in (lo, hi)]
+    problems.append(f"{what} = {show[0]}: {why}" if target else f"{what} in [{show[0]}, {show[1]}]: {why}")
+    return None
 
 
 class Context:
@@ -103,8 +119,9 @@ class Context:
         P += list(st.refused)
         T = st.horizon
         if isinstance(T, FreeTime):
-            if not (0 < T.lower <= T.guess <= T.upper):
-                P.append(f"horizon: FreeTime needs 0 < lower <= guess <= upper, got {T}")
+            if _bounds("horizon FreeTime", P, T.lower, T.upper) and \
+                    not (0 < T.lower <= T.guess <= T.upper and np.isfinite(T.guess)):
+                P.append(f"horizon: FreeTime needs 0 < lower <= guess <= upper and a finite guess, got {T}")
         elif not isinstance(T, (int, float, np.floating)) or not np.isfinite(T) or T <= 0:
             P.append(f"horizon: must be a positive number of seconds or FreeTime, got {T!r}")
         if not st.objective:
@@ -129,6 +146,9 @@ class Context:
                     for c in self.resolve(name, "objective Smoothness"):
                         if self.kind(c) != "control":
                             P.append(f"objective Smoothness: {c.label!r} is not a control")
+        for what, pcs in (("path", st.paths), ("mean", st.means)):
+            for pc in pcs:
+                _bounds(f"{what} {pc.label!r}", P, pc.lower, pc.upper)
         self.check_bounds()
         self.check_periodic()
         self.check_final_and_paths()
@@ -166,6 +186,10 @@ class Context:
             P.append(f"orbit: the test bed holds {o.direction} (free: {self.st.model.free})")
         if o.speed is not None and self.free_time:
             P.append("orbit: a target speed needs a fixed horizon")
+        if o.speed is not None:
+            _bounds("orbit speed", P, o.speed)
+        for name, amount in o.advance:
+            _bounds(f"orbit advance {name!r}", P, amount)
         if self.st.periodic is not None:
             P.append("orbit: every state is periodic already; drop periodic()")
         for name, _ in o.advance:
@@ -211,25 +235,34 @@ class Context:
     def check_bounds(self):
         x0 = self.sys.x0
         for b in self.st.bounds:
-            for c in self.resolve(b.name, "bounds"):
+            given = {}
+            for what in ("q", "qdot", "qddot"):
+                pair = getattr(b, what)
+                if pair is None:
+                    continue
+                try:
+                    lo, hi = (float(v) for v in pair)
+                except (TypeError, ValueError):
+                    self.problems.append(f"{b.source} {b.name!r} {what}: expected (lower, upper), got {pair!r}")
+                    continue
+                if _bounds(f"{b.source} {b.name!r} {what}", self.problems, lo, hi):
+                    given[what] = lo, hi
+            for c in self.resolve(b.name, b.source):
                 kind = self.kind(c)
                 if kind == "prescribed":
-                    self.problems.append(f"bounds: {c.label!r} is prescribed by its drive; its "
+                    self.problems.append(f"{b.source}: {c.label!r} is prescribed by its drive; its "
                                          f"profile decides its range")
                     continue
-                for what in ("q", "qdot", "qddot"):
-                    iv = _interval(getattr(b, what), f"bounds {c.label!r} {what}", self.problems)
-                    if iv is None:
-                        continue
+                for what, iv in given.items():
                     if what == "qddot":
                         if kind != "control":
-                            self.problems.append(f"bounds: {c.label!r} qddot: only a control's "
+                            self.problems.append(f"{b.source}: {c.label!r} qddot: only a control's "
                                                  f"acceleration can be bounded")
                         continue
                     i = self.x_index(c, what)
                     start = x0[self.xc[i]]
                     if not iv[0] <= start <= iv[1]:
-                        self.problems.append(f"bounds: {c.label!r} {what} in [{iv[0]:g}, {iv[1]:g}] "
+                        self.problems.append(f"{b.source}: {c.label!r} {what} in [{iv[0]:g}, {iv[1]:g}] "
                                              f"excludes its start value {start:g}")
 
     def periodic_coordinates(self) -> list[Coordinate]:
@@ -289,11 +322,13 @@ class Context:
         self.pos = {int(i): k for k, i in enumerate(self.xc)}
 
     # -- the NLP -------------------------------------------------------------------------
-    def jerk_form(self, L: Layout, T: float):
-        """``Q`` with ``w.Q.w / 2`` the weighted jerk terms (Smoothness order 3), or None: the
-        derivative of each acceleration polynomial at the roots, ``(1/h) sum_r D'[r, j] u_kr``,
-        weighted ``h B_j``, and the jump between intervals weighted ``1/h``."""
-        terms = [t for t in self.st.objective if isinstance(t, Smoothness) and t.order == 3]
+    def jerk_form(self, L: Layout, T: float, terms=None):
+        """``Q`` with ``w.Q.w / 2`` the weighted jerk terms (Smoothness order 3) of ``terms``
+        (default the objective's), or None: the derivative of each acceleration polynomial at
+        the roots, ``(1/h) sum_r D'[r, j] u_kr``, weighted ``h B_j``, and the jump between
+        intervals weighted ``1/h``."""
+        terms = [t for t in (self.st.objective if terms is None else terms)
+                 if isinstance(t, Smoothness) and t.order == 3]
         if not terms:
             return None
         tab, N, d = self.method.tableau, self.method.N, self.method.degree
@@ -357,6 +392,8 @@ class Context:
         for key, value in st.final:
             if key in _AXES:
                 axis = "xyz"[_AXES[key]]
+                if not _bounds(f"final {key}", P, value):
+                    continue
                 if not flying and f"r{axis}" not in free:
                     P.append(f"final({key}=...): the test bed holds r{axis} (free: {free}); a turn "
                              f"about a held axis cannot be a target")
@@ -369,7 +406,7 @@ class Context:
             elif key == "position":
                 items = value.items() if isinstance(value, dict) else zip("xyz", value)
                 for axis, v in items:
-                    if v is None:
+                    if v is None or not _bounds(f"final position {axis!r}", P, v):
                         continue
                     if axis not in "xyz" or len(axis) != 1:
                         P.append(f"final(position=...): axes are 'x', 'y', 'z', got {axis!r}")
@@ -384,6 +421,8 @@ class Context:
                     P.append(f"final({key}=...): give a dict {{joint: value}}, got {value!r}")
                     continue
                 for name, v in value.items():
+                    if not _bounds(f"final {key} {name!r}", P, v):
+                        continue
                     cs = self.resolve(name, f"final({key}=...)")
                     vals = np.broadcast_to(np.asarray(v, float), (len(cs),))
                     for c, vk in zip(cs, vals):
@@ -401,7 +440,8 @@ class Context:
 
     def final_rotation(self, Rt, R, H0, rots, flying, x_full, add):
         P = self.problems
-        if Rt.shape != (3, 3) or np.abs(Rt.T @ Rt - np.eye(3)).max() > 1e-9 or np.linalg.det(Rt) < 0:
+        if Rt.shape != (3, 3) or not np.isfinite(Rt).all() or np.abs(Rt.T @ Rt - np.eye(3)).max() > 1e-9 \
+                or np.linalg.det(Rt) < 0:
             P.append("final(rotation=...): not a rotation matrix")
             return
         if flying or len(rots) == 3:

@@ -16,14 +16,15 @@ __all__ = ["outcome", "by_interval"]
 
 def outcome(sol: Solution, axis: str = "yaw") -> tuple[dict, Verification]:
     """The summary keys every problem records (``ipopt_status``, ``ipopt_iterations``,
-    ``solve_time_s``, ``build_time_s``, ``objective``, ``achieved`` (the parent's turn about
+    ``solve_time_s``, ``build_time_s``, ``objective`` and ``objective_terms`` (each term's
+    label, weight, value and share), ``achieved`` (the parent's turn about
     ``axis``, deg, collocated) and ``achieved_verified_deg`` (re-simulated),
     ``verify_max_abs``, ``verify_worst``, ``intervals``, ``degree``), and the verification."""
     v = sol.verify()
     m = sol.transcription.method
     return {"ipopt_status": sol.stats.status, "ipopt_iterations": sol.stats.iterations,
             "solve_time_s": sol.stats.solve_time_s, "build_time_s": sol.stats.build_time_s,
-            "objective": sol.objective,
+            "objective": sol.objective, "objective_terms": sol.result.meta["objective_terms"],
             "achieved": float(np.degrees(turn(sol.result, axis))),
             "achieved_verified_deg": float(np.degrees(turn(v.result, axis))),
             "verify_max_abs": v.max_abs, "verify_worst": list(v.worst),

@@ -21,8 +21,19 @@ What each piece means:
 - *start*: the model's initial state: joint coordinates 0, handed-over joints at rest, the
   parent at its pose with its twist (at rest unless the model gives one).
 - *horizon*: seconds, or :class:`FreeTime` for a minimum-time problem.
+- *limits*: the model's joint limits (``model.limits``, :class:`phocp.urdf.JointLimits`,
+  read from a URDF) are stated by default: each limited joint's range and rate limit as
+  *bounds* (not for a joint its drive prescribes and the optimiser does not control: its
+  profile decides its motion) and its effort limit as a *path* constraint labelled
+  ``"effort limit JOINT"``. ``Problem(..., limits=False)`` leaves them out;
+  :meth:`Problem.limits` then states those of chosen joints.
 - *bounds*: simple bounds on a coordinate's q, qdot (rate limit) and, for a control, qddot,
-  at every grid and collocation point. They must contain the start.
+  at every grid and collocation point. They must contain the start. Bounds on one
+  coordinate intersect: the user's bounds on a limited joint narrow its limits and never
+  widen them (to widen one, make the problem with ``limits=False``). Here and in *path*,
+  *mean* and :class:`FreeTime`, ``-inf`` below or ``+inf`` above is no bound on that side;
+  NaN, a lower bound of ``+inf``, an upper one of ``-inf`` or a lower above the upper is
+  refused, as is a target (*final*, *orbit*) that is not finite.
 - *periodic*: q and qdot of the named coordinates equal at both ends (default every
   handed-over and passive coordinate). The parent's pose is never made periodic, and
   prescribed coordinates are refused: their profile already decides their periodicity.
@@ -45,6 +56,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence
+
+import math
 
 import numpy as np
 
@@ -140,6 +153,10 @@ class Bound:
     q: tuple | None = None
     qdot: tuple | None = None
     qddot: tuple | None = None
+    source: str = "bounds"  # what stated it, as the problems found with it are prefixed
+
+
+LIMITS = "model.limits (Problem(..., limits=False) leaves them out)"  # Bound.source of a joint limit
 
 
 @dataclass(frozen=True)
@@ -194,16 +211,22 @@ _FINAL_KEYS = ("yaw", "roll", "pitch", "position", "rotation", "q", "qdot")
 class Problem:
     """An optimal-control problem on ``model`` (see the module docstring). The methods
     record and return the problem, so calls chain; :meth:`statement` freezes what is
-    recorded, :meth:`transcribe` and :meth:`solve` never change it."""
+    recorded, :meth:`transcribe` and :meth:`solve` never change it. ``limits``: state the
+    joint limits ``model.limits`` holds now (True, the default) or none (False)."""
 
-    def __init__(self, model: Model, controls: Sequence[str], horizon: float | FreeTime):
+    def __init__(self, model: Model, controls: Sequence[str], horizon: float | FreeTime,
+                 limits: bool = True):
         self.model = model
         self.controls = tuple([controls] if isinstance(controls, str) else controls)
         self.horizon = horizon
+        self._limited: tuple = tuple(model.limits) if limits is True else ()
         self._bounds: list[Bound] = []
         self._periodic: tuple | None = None
         self._final: dict = {}
-        self._twice: list[str] = []  # conditions given twice (refused by transcribe)
+        self._twice: list[str] = []  # refused by transcribe: conditions given twice, a limits not bool
+        if not isinstance(limits, bool):
+            self._twice.append(f"limits must be True or False, got {limits!r} (Problem.limits(*joints) "
+                               f"states those of chosen joints)")
         self._paths: list[PathConstraint] = []
         self._means: list[PathConstraint] = []
         self._orbit: Orbit | None = None
@@ -214,6 +237,12 @@ class Problem:
         """Bounds ``(lower, upper)`` on the coordinate(s) of joint or DOF ``name``: angle (or
         displacement) ``q``, rate ``qdot``, and for a control its acceleration ``qddot``."""
         self._bounds.append(Bound(name, q, qdot, qddot))
+        return self
+
+    def limits(self, *joints: str) -> "Problem":
+        """State the limits ``model.limits`` gives ``joints`` (default: every limited joint;
+        each joint once, however often named) as the module docstring's *limits* says."""
+        self._limited = tuple(dict.fromkeys(self._limited + (joints or tuple(self.model.limits))))
         return self
 
     def periodic(self, *names: str) -> "Problem":
@@ -271,11 +300,12 @@ class Problem:
         return self
 
     def statement(self) -> Statement:
-        """What has been recorded, frozen."""
-        return Statement(self.model, self.controls, self.horizon, tuple(self._bounds),
+        """What has been recorded, frozen (the joint limits first)."""
+        bounds, paths, unknown = _limit_terms(self.model, self._limited, self.controls)
+        return Statement(self.model, self.controls, self.horizon, tuple(bounds + self._bounds),
                          self._periodic, tuple(sorted(self._final.items(), key=lambda kv: _FINAL_KEYS.index(kv[0]))),
-                         tuple(self._paths), self._objective, tuple(self._means), self._orbit,
-                         tuple(self._twice))
+                         tuple(paths + self._paths), self._objective, tuple(self._means), self._orbit,
+                         tuple(self._twice + unknown))
 
     # -- verbs ---------------------------------------------------------------------------
     def transcribe(self, method: DirectCollocation | None = None, solver=None):
@@ -308,3 +338,23 @@ class Problem:
         return (f"Problem({self.model.name!r}, controls={list(self.controls)}, horizon={self.horizon}, "
                 f"final={self._final}, objective={list(self._objective)})")
 
+
+def _limit_terms(model: Model, joints: tuple, controls: tuple) -> tuple[list, list, list]:
+    """The bounds and path constraints stating the limits ``model.limits`` gives ``joints``
+    (the module docstring's *limits*), and the joints it gives none."""
+    bounds, paths = [], []
+    drives = {b.name: b.drive for b in model.bodies}
+    for n in joints:
+        lim, drive = model.limits.get(n), drives.get(n)
+        if lim is None:
+            continue
+        if n in controls or not (drive is not None and drive.prescribed):
+            q = (lim.lower, lim.upper) if math.isfinite(lim.lower) or math.isfinite(lim.upper) else None
+            qdot = (-lim.velocity, lim.velocity) if math.isfinite(lim.velocity) else None
+            if q is not None or qdot is not None:
+                bounds.append(Bound(n, q=q, qdot=qdot, source=LIMITS))
+        if math.isfinite(lim.effort):
+            paths.append(PathConstraint(lambda s, n=n: s.effort(n), -lim.effort, lim.effort, f"effort limit {n}"))
+    unknown = [f"limits: {n!r} has none in model.limits; limited joints: {sorted(model.limits)}"
+               for n in joints if n not in model.limits]
+    return bounds, paths, unknown

@@ -20,7 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..simulate import simulate
+from ..simulate import _limits_unwarned, simulate
 from .problem import FinalTime, Smoothness
 
 __all__ = ["probe_scales"]
@@ -55,8 +55,9 @@ def probe_scales(ctx, T0: float, physical: ca.Function, ns: int) -> dict:
         inputs.setdefault(c.internal, {})[c.internal_index] = \
             (lambda a: (lambda t: 0.5 * a * w * w * ca.cos(w * t)))(a)
     n = 64
-    res = simulate(sys, T0, dt=T0 / n, rtol=1e-6, atol=1e-8, progress=False,
-                   inputs={j: [p[i] for i in sorted(p)] for j, p in inputs.items()})
+    with _limits_unwarned():
+        res = simulate(sys, T0, dt=T0 / n, rtol=1e-6, atol=1e-8, progress=False,
+                       inputs={j: [p[i] for i in sorted(p)] for j, p in inputs.items()})
     X = np.asarray(res["x"])[:, ctx.xc]
     Z = np.asarray(res["z"]).reshape(len(res.t), len(sys.z_names))
     U = np.asarray(res["u"]).reshape(len(res.t), len(sys.u_names))

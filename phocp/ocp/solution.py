@@ -15,7 +15,7 @@ import signal
 import threading
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import casadi as ca
 import numpy as np
@@ -24,8 +24,9 @@ from scipy.interpolate import CubicHermiteSpline
 from .. import __version__
 from ..profiles import Profile
 from ..result import Result
-from ..simulate import simulate
+from ..simulate import _limits_unwarned, simulate
 from .collocation import lagrange_basis
+from .problem import Custom
 
 __all__ = ["Solution", "WarmStart", "SolveStats", "Verification", "OptimizationError", "OptimizationInterrupted",
            "solve", "positive_work", "turn"]
@@ -325,8 +326,9 @@ def _simulated_guess(tr, inputs: dict, x0=None) -> np.ndarray:
     N, d = tr.method.N, tr.method.degree
     T = tr.horizon_guess
     sub = 4
-    res = simulate(sys, T, dt=T / (N * sub), rtol=1e-9, atol=1e-11, segment=T / N, x0=x0,
-                   inputs=inputs, progress=False)
+    with _limits_unwarned():
+        res = simulate(sys, T, dt=T / (N * sub), rtol=1e-9, atol=1e-11, segment=T / N, x0=x0,
+                       inputs=inputs, progress=False)
     tc = tr.times(T)
     tg = np.linspace(0.0, T, N + 1)
     n = len(res.t)
@@ -449,11 +451,40 @@ def to_result(tr, w: np.ndarray, stats: SolveStats) -> Result:
     meta = {"model": tr.statement.model.name, "phocp_version": __version__,
             "method": f"direct collocation ({m.scheme}, N={m.N}, degree={m.degree})",
             "status": stats.status, "ipopt_iterations": stats.iterations, "objective": stats.objective,
+            "objective_terms": objective_terms(tr, w),
             "x_names": sys.x_names, "z_names": sys.z_names, "u_names": sys.u_names,
             "controls": [c.label for c in tr.handover.controls], "actuated": _actuated(tr),
             "handover": dict(tr.handover.notes),
             "model_description": tr.statement.model.describe(), "wall_time_s": stats.solve_time_s}
     return Result(t, tr.handover.merge(data), meta)
+
+
+def objective_terms(tr, w: np.ndarray) -> list[dict]:
+    """Each objective term at the NLP point ``w`` (physical units), as ``result.meta["objective_terms"]``
+    keeps them: ``{"term": label, "weight": ..., "value": ..., "share": ...}`` in the order of
+    ``minimize``. ``value`` is the term's weighted part of the NLP's own objective, from the
+    same expressions (its integrand at the collocation points under the quadrature weights,
+    the horizon of FinalTime, the jerk's quadratic form), so the values sum to IPOPT's
+    objective up to round-off. ``share`` is ``value / sum(|value|)``: the share of the
+    objective when every term has one sign (the usual case; the shares then sum to 1); with
+    terms of opposite signs, a total near zero cannot blow it up, and a negative share is a
+    term that lowers the objective; 0 for every term when all are 0."""
+    fn, forms = tr.functions["objective_terms"]
+    point = next(b for b in tr.nlp.blocks if b.name == "collocation_point")
+    at_points = np.array(fn.map(point.M)(point.params, w[point.index])).reshape(len(forms), point.M)
+    values = at_points @ np.tile(tr.method.tableau.B, tr.method.N) + \
+        np.array([lin @ w + (0.5 * w @ (Q @ w) if Q is not None else 0.0) for lin, Q in forms])
+    scale = np.abs(values).sum()
+    out = []
+    for term, v in zip(tr.statement.objective, values):
+        shown = [f"{f.name}={getattr(term, f.name)!r}" for f in fields(term)
+                 if f.name != "weight" and getattr(term, f.name) != f.default]
+        name = term.label if isinstance(term, Custom) else \
+            type(term).__name__ + (f"({', '.join(shown)})" if shown else "")
+        out.append({"term": name if term.weight == 1 else f"{term.weight:g} x {name}",
+                    "weight": float(term.weight), "value": float(v),
+                    "share": float(v / scale) if scale > 0 else 0.0})
+    return out
 
 
 # -- measures on results ------------------------------------------------------------------

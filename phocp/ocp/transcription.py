@@ -18,7 +18,8 @@ The NLP, in labelled sections (see :mod:`phocp.ocp.collocation` for the polynomi
   periodicity rows ``x_N[i] - x_0[i] = 0`` for the shape coordinates; the final conditions
   from one SX function of ``x_N`` (and T).
 - *objective*: the quadrature ``sum_kj h B_j L_kj`` of the terms' integrand, plus T, plus
-  the jerk terms as a constant quadratic form.
+  the jerk terms as a constant quadratic form. ``functions["objective_terms"]`` keeps the
+  same pieces term by term (:func:`phocp.ocp.solution.objective_terms` reads a solution's).
 
 Nothing is stated twice: a prescribed joint's motion is an exact function of time inside
 the DAE (never pinned at points), its periodicity is the profile's, and the start is fixed
@@ -249,25 +250,28 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
         paths.append(e)
         path_lb.append(np.broadcast_to(np.asarray(pc.lower, float), (e.numel(),)))
         path_ub.append(np.broadcast_to(np.asarray(pc.upper, float), (e.numel(),)))
-    integrand = ca.SX(0)
+    parts = []   # each term's weighted integrand (0 for FinalTime and jerk); their sum is the integrand
     slack_of = {(c.internal, c.internal_index): k for k, c in enumerate(actuated)}
     for term in terms:
+        part = ca.SX(0)
         if isinstance(term, PositiveWork) and term.smoothing is None:
-            integrand += term.weight * sum(ss[slack_of[(c.internal, c.internal_index)]]
-                                           for c in ctx.actuated(term.joints))
+            part += term.weight * sum(ss[slack_of[(c.internal, c.internal_index)]]
+                                      for c in ctx.actuated(term.joints))
         elif isinstance(term, PositiveWork):
             for c in ctx.actuated(term.joints):
                 P_c = sig.raw(f"effort/{c.internal}")[c.internal_index] * sig.raw(f"qdot/{c.internal}")[c.internal_index]
-                integrand += term.weight * 0.5 * (P_c + ca.sqrt(P_c ** 2 + term.smoothing ** 2))
+                part += term.weight * 0.5 * (P_c + ca.sqrt(P_c ** 2 + term.smoothing ** 2))
         elif isinstance(term, EffortSquared):
-            integrand += term.weight * sum(sig.raw(f"effort/{c.internal}")[c.internal_index] ** 2
-                                           for c in ctx.actuated(term.joints))
+            part += term.weight * sum(sig.raw(f"effort/{c.internal}")[c.internal_index] ** 2
+                                      for c in ctx.actuated(term.joints))
         elif isinstance(term, Custom):
-            integrand += term.weight * ca.SX(term.fn(sig))
+            part += term.weight * ca.SX(term.fn(sig))
         elif isinstance(term, Smoothness) and term.order == 2:
             cs = ctx.h.controls if term.joints is None else \
                 [c for n in term.joints for c in ctx.coordinates(n)]
-            integrand += term.weight * sum(us[ctx.u_index(c)] ** 2 for c in cs)
+            part += term.weight * sum(us[ctx.u_index(c)] ** 2 for c in cs)
+        parts.append(part)
+    integrand = sum(parts, ca.SX(0))
     has_L = not (integrand.is_constant() and float(integrand) == 0.0)
     path = ca.vertcat(*paths) if paths else ca.SX(0, 1)
     n_path = path.numel()
@@ -275,6 +279,7 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
     n_mean = means.numel()
     v = ca.vertcat(*([Tsym] if ctx.free_time else []), xs, zs, us, ss)
     physical = ca.Function("point_physical", [par, v], [power, integrand])
+    per_term = ca.Function("objective_terms", [par, v], [hstep * ca.vertcat(*parts)])
 
     # scaling: every variable, row and the objective to about one (see _scales)
     sc = probe_scales(ctx, T0, physical, ns)
@@ -367,9 +372,13 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
             for j in range(d):
                 c[(k * d + j) * n_out + n_out - 1] = tab.B[j]
     a = np.zeros(L.n_w)
+    forms = []   # per term, in physical units: value = sum_kj B_j per_term_kj + lin.w + w.Q.w / 2
     for term in terms:
+        lin = np.zeros(L.n_w)
         if isinstance(term, FinalTime):
             a[L.T] += term.weight * sc["T"] / sc["J"]
+            lin[L.T] = term.weight
+        forms.append((lin, ctx.jerk_form(L, T0, [term])))
     Q = ctx.jerk_form(L, T0)
 
 
@@ -415,7 +424,7 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
         opts["ipopt"]["mumps_pivot_order"] = 5 if ctx.free_time else 0
     solver = ca.nlpsol("phocp_ocp", "ipopt", nlp_dict, opts)
     functions = {"point": point, "final": final, "nlp": nlp_dict, "derivatives": derivs,
-                 "options": opts, "physical": physical}
+                 "options": opts, "physical": physical, "objective_terms": (per_term, forms)}
     return Transcription(st, ctx.method, settings, ctx.h, L, ctx.xc, ctx.quad, tuple(actuated),
                          tuple(sorted({c.joint for c in ctx.actuated(None)})),
                          T0, nlp, solver, lbx / Sw, ubx / Sw, np.array(R.lb), np.array(R.ub),
