@@ -21,6 +21,11 @@ composite inertia as Jacobian, symmetric positive definite when every unknown DO
 mass: the DAE has index one. No derivative is taken numerically: prescribed rates are
 differentiated symbolically, and the twist rates are algebraic unknowns.
 
+:func:`_assemble` runs these as passes of their own: :func:`_forward` (1), :func:`_backward` (2,
+with gravity, external wrenches and the air port), :func:`_joint_ports` and :func:`_motors` (the
+residuals, and the power each drive books), :func:`_work` (the work state), then the DAE
+(:func:`_dae`, or :func:`_sparse_dae`) and :func:`_outputs`.
+
 The same passes, run once more, give the sparse form (:meth:`System.sparse`): each moving
 link's twist, twist rate and wrench (and pose, where gravity, wrenches or the air act) an
 unknown of its own, defined by its line of the passes as a residual, so that each residual
@@ -340,221 +345,339 @@ def _assemble(model: Model, sparse: bool):
     """:func:`assemble`; with ``sparse``, only the sparse DAE (:meth:`System.sparse`)."""
     model.validate()
     links = _links(model)
-    g = float(model.gravity)
-    A_grv = ca.DM([0, 0, 0, 0, 0, -g])
     t = ca.SX.sym("t")
     v = _Vars(sparse)
-    # the sparse form's poses are unknowns only where the wrenches need them
-    poses = bool(g or model.wrenches or (model.atmosphere is not None and model.surfaces))
+    motion = _forward(model, links, t, v)
+    loads = _backward(model, links, t, motion, v)
+    ports = _joint_ports(model, links, t, motion, loads, v)
+    _motors(links, t, ports, v)
+    z_explicit = None if v.motors or sparse else _articulated(
+        links, loads.G_dyn, motion.A, motion.J, motion.bias, loads.own, ports.effort, motion.dynamic, v)
+    powers, work = _work(links, loads, ports, v)
+    x = ca.vertcat(*[s for _, s in v.x])
+    if sparse:
+        return _sparse_dae(links, t, x, _vcat(v.u), [v.rates[label] for label, _ in v.x], ports.alg, v)
+    dae = _dae(t, x, v, ports.alg, loads.air["lag"])
+    outputs, layout = _outputs(model, links, dae, motion, loads, ports, powers, work)
+    return System(model, links, dae, v.x_names, v.z_names, np.array(v.x0, float), outputs, layout,
+                  _residual_jac(dae), [L.name for L in links if not L.stand],
+                  [links[i].name for i in motion.q], v.u_names, z_explicit, _local=v.local)
+
+
+@dataclass
+class _Motion:
+    """The forward pass's results, by link index: the pose in the world ``H0w``, the twist
+    ``T`` and twist rate ``Td`` (own frame), ``A = Ad(H_p_c^-1)`` (None for a free parent),
+    ``bias``: ``Td`` with the parent at rest and no unknown acceleration (for the
+    articulated-body recursion); for each moving joint its ``q``, ``qd``, ``qdd`` and
+    Jacobian ``J`` (parent frame); ``dynamic``: the joints whose acceleration is unknown."""
+    H0w: list
+    T: list
+    Td: list
+    A: list
+    bias: dict = field(default_factory=dict)
+    q: dict = field(default_factory=dict)
+    qd: dict = field(default_factory=dict)
+    qdd: dict = field(default_factory=dict)
+    J: dict = field(default_factory=dict)
+    dynamic: set = field(default_factory=set)
+
+    def of_parent(self, L: Link) -> tuple:
+        """The pose, twist and twist rate of ``L``'s parent (the world's: identity, zero, zero)."""
+        if L.parent < 0:
+            return ca.DM.eye(4), ca.DM.zeros(6), ca.DM.zeros(6)
+        return self.H0w[L.parent], self.T[L.parent], self.Td[L.parent]
+
+
+def _forward(model: Model, links: list[Link], t, v: _Vars) -> _Motion:
+    """The forward pass, parents first: each link's pose, twist and twist rate (4.1, 4.3, 4.9)."""
     n = len(links)
-    H0w, T, Td, A = [None] * n, [None] * n, [None] * n, [None] * n
-    q, qd, qdd, J, bias, dynamic = {}, {}, {}, {}, {}, set()
-    children = {i: [k for k, C in enumerate(links) if C.parent == i] for i in range(n)}
-    root = model.root
+    motion = _Motion([None] * n, [None] * n, [None] * n, [None] * n)
+    # the sparse form's poses are unknowns only where the wrenches need them
+    poses = bool(float(model.gravity) or model.wrenches or (model.atmosphere is not None and model.surfaces))
     stand_rates = _stand_rates(model, links)
-
-    # forward pass: poses, twists and twist rates, parents first (4.9)
     for i, L in enumerate(links):
-        Hp = ca.DM.eye(4) if L.parent < 0 else H0w[L.parent]
-        Tp = ca.DM.zeros(6) if L.parent < 0 else T[L.parent]
-        Tdp = ca.DM.zeros(6) if L.parent < 0 else Td[L.parent]
         if L.free_flyer:
-            quat = v.state(f"quat:{L.name}", 4, lie.R_to_quat(L.H0[:3, :3]))
-            pos = v.state(f"pos:{L.name}", 3, L.H0[:3, 3])
-            T[i] = v.state(f"twist:{L.name}", 6, 0.0 if root.twist is None else root.twist)
-            Td[i] = v.unknown(f"twist_rate:{L.name}", 6)
-            R = lie.quat_to_R(quat)
-            H0w[i] = lie.homogeneous(R, pos)
-            v.rates.update({f"quat:{L.name}": lie.quat_rate(quat, T[i][0:3]),
-                            f"pos:{L.name}": R @ T[i][3:6], f"twist:{L.name}": Td[i]})
-            continue
-        k = L.S.shape[1]
-        if k == 0:
-            H_pc = ca.DM(L.H0)
-            A[i] = ca.DM(lie.Ad(lie.H_inv(L.H0)))
-            T[i], Td[i] = A[i] @ Tp, A[i] @ Tdp
-            bias[i] = ca.DM.zeros(6)
-            H0w[i] = Hp @ H_pc
-            continue
-        n_z = len(v.z)
-        q[i], qd[i], qdd[i] = _joint_motion(L, t, v, stand_rates.get(L.name, 0.0))
-        if len(v.z) > n_z:
-            dynamic.add(i)
-        # product of exponentials and its exact Jacobian (joints module docstring)
-        P, V, Jdot_qd, cols = ca.DM.eye(4), ca.DM.zeros(6), ca.DM.zeros(6), []
-        for j in range(k):
-            Sj = ca.DM(L.S[:, j])
-            Jj = lie.Ad(P) @ Sj if j else Sj
-            Jdot_qd = Jdot_qd + lie.ad(V) @ Jj * qd[i][j]
-            V = V + Jj * qd[i][j]
-            cols.append(Jj)
-            P = P @ lie.exp_twist(Sj, q[i][j])
-        J[i] = ca.horzcat(*cols)
-        H_pc = P @ ca.DM(L.H0)
-        A[i] = lie.Ad(lie.H_inv(H_pc))
-        T[i] = v.link(f"twist:{L.name}", A[i] @ (Tp + V))
-        Td[i] = v.link(f"twist_rate:{L.name}", A[i] @ (Tdp - lie.ad(V) @ Tp + Jdot_qd + J[i] @ qdd[i]))
-        # what Td would be with the parent at rest and no unknown acceleration (for the ABA)
-        bias[i] = A[i] @ (-lie.ad(V) @ Tp + Jdot_qd + (0 if i in dynamic else J[i] @ qdd[i]))
-        H0w[i] = v.pose(f"pose:{L.name}", Hp @ H_pc) if poses else Hp @ H_pc
+            _free_parent(motion, i, L, model.root.twist, v)
+        elif L.S.shape[1] == 0:
+            _fixed_child(motion, i, L)
+        else:
+            _moving_child(motion, i, L, t, v, stand_rates.get(L.name, 0.0), poses)
+    return motion
 
-    # backward pass: the wrench each joint supplies to its child (4.3), children first
-    W = [None] * n
-    total_mass = sum(_inertia.mass(L.G) for L in links)
-    air_parts = {i: [p for p in model.surfaces if p.body == L.name] for i, L in enumerate(links)
-                 if model.atmosphere is not None and any(p.body == L.name for p in model.surfaces)}
-    G_dyn = [np.asarray(L.G, float) + sum((_aero.added_mass(model.atmosphere, p) for p in air_parts.get(i, ())
+
+def _free_parent(motion: _Motion, i: int, L: Link, twist, v: _Vars) -> None:
+    """A free parent (4.1): quaternion, position and body twist are states, the twist rate an unknown."""
+    quat = v.state(f"quat:{L.name}", 4, lie.R_to_quat(L.H0[:3, :3]))
+    pos = v.state(f"pos:{L.name}", 3, L.H0[:3, 3])
+    motion.T[i] = v.state(f"twist:{L.name}", 6, 0.0 if twist is None else twist)
+    motion.Td[i] = v.unknown(f"twist_rate:{L.name}", 6)
+    R = lie.quat_to_R(quat)
+    motion.H0w[i] = lie.homogeneous(R, pos)
+    v.rates.update({f"quat:{L.name}": lie.quat_rate(quat, motion.T[i][0:3]),
+                    f"pos:{L.name}": R @ motion.T[i][3:6], f"twist:{L.name}": motion.Td[i]})
+
+
+def _fixed_child(motion: _Motion, i: int, L: Link) -> None:
+    """A link on a joint without DOFs, a fixed child or the parent atop the stand (4.9 with no ``q``)."""
+    Hp, Tp, Tdp = motion.of_parent(L)
+    A = motion.A[i] = ca.DM(lie.Ad(lie.H_inv(L.H0)))
+    motion.T[i], motion.Td[i] = A @ Tp, A @ Tdp
+    motion.bias[i] = ca.DM.zeros(6)
+    motion.H0w[i] = Hp @ ca.DM(L.H0)
+
+
+def _moving_child(motion: _Motion, i: int, L: Link, t, v: _Vars, stand_rate: float, poses: bool) -> None:
+    """A child on a moving joint (4.3, 4.9): its joint's motion, pose, twist and twist rate."""
+    Hp, Tp, Tdp = motion.of_parent(L)
+    n_z = len(v.z)
+    q, qd, qdd = _joint_motion(L, t, v, stand_rate)
+    motion.q[i], motion.qd[i], motion.qdd[i] = q, qd, qdd
+    if len(v.z) > n_z:
+        motion.dynamic.add(i)
+    P, J, V, Jdot_qd = _product_of_exponentials(L.S, q, qd)
+    H_pc = P @ ca.DM(L.H0)
+    A = lie.Ad(lie.H_inv(H_pc))
+    motion.J[i], motion.A[i] = J, A
+    motion.T[i] = v.link(f"twist:{L.name}", A @ (Tp + V))
+    motion.Td[i] = v.link(f"twist_rate:{L.name}", A @ (Tdp - lie.ad(V) @ Tp + Jdot_qd + J @ qdd))
+    # what Td would be with the parent at rest and no unknown acceleration (for the ABA)
+    motion.bias[i] = A @ (-lie.ad(V) @ Tp + Jdot_qd + (0 if i in motion.dynamic else J @ qdd))
+    motion.H0w[i] = v.pose(f"pose:{L.name}", Hp @ H_pc) if poses else Hp @ H_pc
+
+
+def _product_of_exponentials(S: np.ndarray, q, qd) -> tuple:
+    """``P = exp(S_1 q_1) ... exp(S_k q_k)``, its Jacobian J, ``J qdot``, ``Jdot qdot`` (joints module)."""
+    P, V, Jdot_qd, cols = ca.DM.eye(4), ca.DM.zeros(6), ca.DM.zeros(6), []
+    for j in range(S.shape[1]):
+        Sj = ca.DM(S[:, j])
+        Jj = lie.Ad(P) @ Sj if j else Sj
+        Jdot_qd = Jdot_qd + lie.ad(V) @ Jj * qd[j]
+        V = V + Jj * qd[j]
+        cols.append(Jj)
+        P = P @ lie.exp_twist(Sj, q[j])
+    return P, ca.horzcat(*cols), V, Jdot_qd
+
+
+@dataclass
+class _Loads:
+    """The backward pass's results, by link index: the wrench ``W`` each joint supplies to its
+    child (child frame), the body's own wrench terms but ``G Tdot`` (``own``), its inertia
+    with the air's added mass ``G_dyn`` and its surfaces ``parts``; the air port's records
+    ``air`` (outputs, powers, stored energy, lag states) and the powers of the external
+    wrenches and the lumped compensation, by body (``ext_power``)."""
+    W: list
+    own: list
+    G_dyn: list
+    parts: dict
+    air: dict = field(default_factory=lambda: {"outputs": {}, "powers": {}, "stored": ca.SX(0), "lag": []})
+    ext_power: dict = field(default_factory=dict)
+
+
+def _backward(model: Model, links: list[Link], t, motion: _Motion, v: _Vars) -> _Loads:
+    """The backward pass, children first: ``W_c = G Tdot_c + own_c + sum_k A_k.T W_k`` (4.3, 4.4)."""
+    n = len(links)
+    parts = {i: [p for p in model.surfaces if p.body == L.name] for i, L in enumerate(links)
+             if model.atmosphere is not None and any(p.body == L.name for p in model.surfaces)}
+    G_dyn = [np.asarray(L.G, float) + sum((_aero.added_mass(model.atmosphere, p) for p in parts.get(i, ())
                                 if p.added_mass), np.zeros((6, 6))) for i, L in enumerate(links)]
-    air: dict = {"outputs": {}, "powers": {}, "stored": ca.SX(0), "lag": []}
-    ext_power, own = {}, [None] * n
+    loads = _Loads([None] * n, [None] * n, G_dyn, parts)
+    children = {i: [k for k, C in enumerate(links) if C.parent == i] for i in range(n)}
     for i in reversed(range(n)):
         L = links[i]
-        G = ca.DM(L.G)
-        Wi = -lie.ad(T[i]).T @ (G @ T[i])
-        if g and not L.stand and L.name not in model.compensated:
-            Wi -= G @ lie.Ad(lie.H_inv(H0w[i])) @ A_grv  # (4.2), (4.4); compensated: weightless
-        if g and model.lumped_compensation and L.name == root.name:
-            f = H0w[i][0:3, 0:3].T @ ca.DM([0, 0, total_mass * g])  # world-vertical, body frame
-            W_lift = ca.vertcat(ca.cross(ca.DM(_inertia.com(L.G)), f), f)
-            Wi -= W_lift
-            ext_power.setdefault(L.name, []).append(ca.dot(W_lift, T[i]))
-        for w in (w for w in model.wrenches if w.body == L.name):
-            We = _as_wrench(w.fn(t, H0w[i], T[i]), f"wrench on {L.name!r}")
-            if w.frame == "world":
-                We = lie.Ad(H0w[i]).T @ We
-            Wi -= We
-            ext_power.setdefault(L.name, []).append(ca.dot(We, T[i]))
-        if i in air_parts:
-            Wi -= _air_port(model.atmosphere, air_parts[i], L.name, t, H0w[i], T[i], Td[i],
-                            G_dyn[i] - L.G, v, air)
-        own[i] = Wi  # the body's own wrench terms, all but G Tdot
-        Wi = ca.DM(G_dyn[i]) @ Td[i] + Wi
+        loads.own[i] = _own_wrench(model, links, i, t, motion, loads, v)
+        Wi = ca.DM(G_dyn[i]) @ motion.Td[i] + loads.own[i]
         for c in children[i]:
-            Wi += A[c].T @ W[c]
-        W[i] = v.link(f"wrench:{L.name}", Wi) if i in q else Wi
+            Wi += motion.A[c].T @ loads.W[c]
+        loads.W[i] = v.link(f"wrench:{L.name}", Wi) if i in motion.q else Wi
+    return loads
 
-    # residuals, joint efforts, and the power each drive books as work
-    alg, effort, drive_power, potential_joint = [], {}, {}, {}
+
+def _own_wrench(model: Model, links: list[Link], i: int, t, motion: _Motion, loads: _Loads, v: _Vars):
+    """A body's wrench terms but ``G Tdot`` (4.3): ``-ad(T).T G T``, gravity (4.2, 4.4), wrenches, air."""
+    L, H0w, T = links[i], motion.H0w[i], motion.T[i]
+    g = float(model.gravity)
+    G = ca.DM(L.G)
+    Wi = -lie.ad(T).T @ (G @ T)
+    if g and not L.stand and L.name not in model.compensated:
+        Wi -= G @ lie.Ad(lie.H_inv(H0w)) @ ca.DM([0, 0, 0, 0, 0, -g])  # (4.2), (4.4); compensated: weightless
+    if g and model.lumped_compensation and L.name == model.root.name:
+        total_mass = sum(_inertia.mass(C.G) for C in links)
+        f = H0w[0:3, 0:3].T @ ca.DM([0, 0, total_mass * g])  # world-vertical, body frame
+        W_lift = ca.vertcat(ca.cross(ca.DM(_inertia.com(L.G)), f), f)
+        Wi -= W_lift
+        loads.ext_power.setdefault(L.name, []).append(ca.dot(W_lift, T))
+    for w in (w for w in model.wrenches if w.body == L.name):
+        We = _as_wrench(w.fn(t, H0w, T), f"wrench on {L.name!r}")
+        if w.frame == "world":
+            We = lie.Ad(H0w).T @ We
+        Wi -= We
+        loads.ext_power.setdefault(L.name, []).append(ca.dot(We, T))
+    if i in loads.parts:
+        Wi -= _air_port(model.atmosphere, loads.parts[i], L.name, t, H0w, T, motion.Td[i],
+                        loads.G_dyn[i] - L.G, v, loads.air)
+    return Wi
+
+
+@dataclass
+class _Ports:
+    """The joints' pass: the residuals ``alg`` (in the order of z's blocks), each moving
+    joint's ``effort``, the power each drive books as work (``drive_power``, by link index,
+    a motor's by its name), the drives' potentials (``potential``, by link index) and each
+    motor's outputs (``motors``, by name)."""
+    alg: list = field(default_factory=list)
+    effort: dict = field(default_factory=dict)
+    drive_power: dict = field(default_factory=dict)
+    potential: dict = field(default_factory=dict)
+    motors: dict = field(default_factory=dict)
+
+
+def _joint_ports(model: Model, links: list[Link], t, motion: _Motion, loads: _Loads, v: _Vars) -> _Ports:
+    """The residuals: a free parent's ``W = 0`` (4.1), each joint's ``S_c.T W_c`` by its drive (4.5-4.12)."""
+    ports = _Ports()
     for i, L in enumerate(links):
         if L.free_flyer:
-            alg.append(W[i])
-        if i not in q:
-            continue
-        transmitted = (A[i] @ J[i]).T @ W[i]  # tau_j = S_c,j^T W_c (4.5)
-        drive = L.drive if L.drive is not None else Drive()
-        if drive.coupled:  # the motor's rotor balance takes the effort (below)
-            effort[i] = transmitted
-            continue
-        if L.prescribed:
-            effort[i] = transmitted
-            drive_power[i] = ca.dot(effort[i], qd[i])
-            continue
-        if drive.input == "acceleration":  # the actuator's part; a passive one in parallel
-            effort[i] = transmitted - drive.effort(t, q[i], qd[i])
-            potential_joint[i] = drive.potential(q[i])
-            drive_power[i] = ca.dot(transmitted + ca.gradient(potential_joint[i], q[i]), qd[i])
-            continue
-        if drive.input == "effort":
-            effort[i] = v.input(f"u:{L.name}", L.S.shape[1])
-        else:
-            effort[i] = drive.effort(t, q[i], qd[i])
-            if effort[i].numel() != L.S.shape[1]:
-                raise ModelError(model.name, [f"drive of {L.name!r}: effort has {effort[i].numel()} "
-                                              f"component(s), its joint {L.S.shape[1]}"])
-        alg.append(transmitted - effort[i])
-        if L.drive is not None:  # booked: the drive's power less what its potential stores
-            potential_joint[i] = drive.potential(q[i])
-            drive_power[i] = ca.dot(effort[i] + ca.gradient(potential_joint[i], q[i]), qd[i])
+            ports.alg.append(loads.W[i])
+        if i in motion.q:
+            transmitted = (motion.A[i] @ motion.J[i]).T @ loads.W[i]  # tau_j = S_c,j^T W_c (4.5)
+            _drive_port(model, L, i, t, motion, transmitted, ports, v)
+    return ports
 
+
+def _drive_port(model: Model, L: Link, i: int, t, motion: _Motion, transmitted, ports: _Ports,
+                v: _Vars) -> None:
+    """A joint's actuator port (4.5, 5.2): its effort, its residual if the drive sets it, the power booked."""
+    q, qd = motion.q[i], motion.qd[i]
+    drive = L.drive if L.drive is not None else Drive()
+    if drive.coupled:  # the motor's rotor balance takes the effort (_motors)
+        ports.effort[i] = transmitted
+        return
+    if L.prescribed:
+        ports.effort[i] = transmitted
+        ports.drive_power[i] = ca.dot(transmitted, qd)
+        return
+    if drive.input == "acceleration":  # the actuator's part; a passive one in parallel
+        ports.effort[i] = transmitted - drive.effort(t, q, qd)
+        ports.potential[i] = drive.potential(q)
+        ports.drive_power[i] = ca.dot(transmitted + ca.gradient(ports.potential[i], q), qd)
+        return
+    if drive.input == "effort":
+        effort = v.input(f"u:{L.name}", L.S.shape[1])
+    else:
+        effort = drive.effort(t, q, qd)
+        if effort.numel() != L.S.shape[1]:
+            raise ModelError(model.name, [f"drive of {L.name!r}: effort has {effort.numel()} "
+                                          f"component(s), its joint {L.S.shape[1]}"])
+    ports.effort[i] = effort
+    ports.alg.append(transmitted - effort)
+    if L.drive is not None:  # booked: the drive's power less what its potential stores
+        ports.potential[i] = drive.potential(q)
+        ports.drive_power[i] = ca.dot(effort + ca.gradient(ports.potential[i], q), qd)
+
+
+def _motors(links: list[Link], t, ports: _Ports, v: _Vars) -> None:
+    """The DC motors (5.9): each one's rotor balance among the residuals, its booked power and its outputs."""
     index = {L.name: i for i, L in enumerate(links)}
-    motor_outs, stored_total = {}, air["stored"]
     for mv in v.motors.values():
-        residual, booked, motor_outs[mv["motor"].name] = _motor_equations(mv, t, effort, index, v)
-        alg.append(residual)
-        v.register(f"omega_rate:{mv['motor'].name}", mv["omega_rate"])
-        drive_power[mv["motor"].name] = booked
-        stored_total += motor_outs[mv["motor"].name]["stored"]
+        name = mv["motor"].name
+        residual, booked, ports.motors[name] = _motor_equations(mv, t, ports.effort, index, v)
+        ports.alg.append(residual)
+        v.register(f"omega_rate:{name}", mv["omega_rate"])
+        ports.drive_power[name] = booked
 
-    z_explicit = None if v.motors or sparse else _articulated(links, G_dyn, A, J, bias, own, effort,
-                                                              dynamic, v)
 
-    # the power of each drive and external wrench, and the work they do on the model: one
-    # state, integrated under error control (a state per drive costs steps and vector length)
-    powers = {f"power/{i if isinstance(i, str) else links[i].name}": P for i, P in drive_power.items()}
-    powers.update({f"power_ext/{b}": sum(Ps) for b, Ps in ext_power.items()})
-    powers.update(air["powers"])
+def _work(links: list[Link], loads: _Loads, ports: _Ports, v: _Vars) -> tuple:
+    """The power each drive, external wrench and the air books (4.5-4.12), by key, and their work's state."""
+    powers = {f"power/{i if isinstance(i, str) else links[i].name}": P for i, P in ports.drive_power.items()}
+    powers.update({f"power_ext/{b}": sum(Ps) for b, Ps in loads.ext_power.items()})
+    powers.update(loads.air["powers"])
+    # one state, integrated under error control (a state per drive costs steps and vector length)
     rate = ca.SX(0)
     for key, P in powers.items():   # partial sums: in the sparse form, each couples one power
         rate = v.link(f"power_sum:{key}", rate + P)
-    work = v.state("work:total", 1, 0.0, rate) if powers else ca.SX(0)
+    return powers, v.state("work:total", 1, 0.0, rate) if powers else ca.SX(0)
 
-    x = ca.vertcat(*[s for _, s in v.x])
-    if sparse:
-        return _sparse_dae(links, t, x, _vcat(v.u), [v.rates[label] for label, _ in v.x], alg, v)
-    z, u, alg = _vcat(v.z), _vcat(v.u), _vcat(alg)
-    if air["lag"]:  # a steady start: each lag state at the circulation of the start state
-        start = ca.Function("circulation", [t, x], [ca.vertcat(*[c for _, c in air["lag"]])])
+
+def _dae(t, x, v: _Vars, alg: list, lag: list) -> dict:
+    """The implicit DAE of index one (module docstring), the air's lag states starting steady."""
+    if lag:  # a steady start: each lag state at the circulation of the start state
+        start = ca.Function("circulation", [t, x], [ca.vertcat(*[c for _, c in lag])])
         values = np.array(start(0.0, np.array(v.x0, float)), float).ravel()
-        for (label, c), value in zip(air["lag"], np.split(values, np.cumsum([c.numel() for _, c in air["lag"]])[:-1])):
+        for (label, c), value in zip(lag, np.split(values, np.cumsum([c.numel() for _, c in lag])[:-1])):
             k = v.x_names.index(f"{label}[0]")
             v.x0[k:k + value.size] = value.tolist()
-    dae = {"t": t, "x": x, "z": z, "u": u,
-           "ode": ca.vertcat(*[v.rates[label] for label, _ in v.x]), "alg": alg}
+    return {"t": t, "x": x, "z": _vcat(v.z), "u": _vcat(v.u),
+            "ode": ca.vertcat(*[v.rates[label] for label, _ in v.x]), "alg": _vcat(alg)}
 
-    # outputs, one flat vector sliced by layout
+
+def _residual_jac(dae: dict) -> ca.Function:
+    """``(t, x, u) -> (M, b)``, ``alg = M z + b``: the residuals are affine in ``z`` (module docstring)."""
+    M = ca.jacobian(dae["alg"], dae["z"])
+    b = ca.substitute(dae["alg"], dae["z"], ca.DM.zeros(dae["z"].shape))
+    return ca.Function("residual_jac", [dae["t"], dae["x"], dae["u"]], [M, b], ["t", "x", "u"], ["M", "b"])
+
+
+def _outputs(model: Model, links: list[Link], dae: dict, motion: _Motion, loads: _Loads, ports: _Ports,
+             powers: dict, work) -> tuple:
+    """``outputs(t, x, z, u) -> y`` and its layout: bodies, joints, stand, powers, air, motors, energies."""
+    items, kinetic, potential = _body_outputs(model, links, motion, loads, ports)
+    items += _joint_outputs(links, motion, loads, ports)
+    i_root = next(i for i, L in enumerate(links) if L.name == model.root.name)
+    if not links[i_root].free_flyer:  # the stand's wrench on the parent, parent frame
+        items.append(("reaction", loads.W[i_root]))
+    items += powers.items()
+    items += {**loads.air["outputs"], **_air_world(links, motion.H0w, loads.air["outputs"])}.items()
+    items += [(f"motor/{name}/{key}", expr) for name, outs in ports.motors.items()
+              for key, expr in outs.items()]
+    items += [("stored", sum((outs["stored"] for outs in ports.motors.values()), loads.air["stored"])),
+              ("kinetic", kinetic),
+              ("potential", potential + sum((ports.potential[i] for i in ports.potential if links[i].stand),
+                                            ca.SX(0))),
+              ("work", work)]
     ys, layout, size = [], {}, 0  # size: the entries so far
-
-    def out(key, expr):
-        nonlocal size
+    for key, expr in items:   # one flat vector sliced by layout
         expr = ca.SX(expr)
         layout[key] = (size, expr.shape)
         size += expr.numel()
         ys.append(ca.vec(expr))
+    return ca.Function("outputs", [dae[k] for k in ("t", "x", "z", "u")], [ca.vertcat(*ys)],
+                       ["t", "x", "z", "u"], ["y"]), layout
 
-    user = [i for i, L in enumerate(links) if not L.stand]
-    kin_total, pot_total = 0, 0
-    for i in user:
-        L = links[i]
-        P = ca.DM(L.G) @ T[i]
+
+def _body_outputs(model: Model, links: list[Link], motion: _Motion, loads: _Loads, ports: _Ports) -> tuple:
+    """Each body's pose, twist, twist rate, momenta, wrench and energies; the kinetic and potential totals."""
+    g = float(model.gravity)
+    items, kin_total, pot_total = [], 0, 0
+    for i, L in enumerate(links):
+        if L.stand:
+            continue
+        H0w, T = motion.H0w[i], motion.T[i]
+        P = ca.DM(L.G) @ T
         weight = 0 if L.name in model.compensated else _inertia.mass(L.G) * g
         r = _inertia.com(L.G)
-        kin = 0.5 * ca.dot(T[i], P)
-        pot = weight * (H0w[i] @ ca.DM([r[0], r[1], r[2], 1]))[2] + potential_joint.get(i, 0)
-        for key, expr in (("pose", H0w[i]), ("twist", T[i]), ("twist_rate", Td[i]),
-                          ("momentum", P), ("momentum_world", lie.Ad(lie.H_inv(H0w[i])).T @ P),
-                          ("wrench", W[i]), ("kinetic", kin), ("potential", pot)):
-            out(f"{key}/{L.name}", expr)
+        kin = 0.5 * ca.dot(T, P)
+        pot = weight * (H0w @ ca.DM([r[0], r[1], r[2], 1]))[2] + ports.potential.get(i, 0)
+        items += [(f"{key}/{L.name}", expr) for key, expr in (
+            ("pose", H0w), ("twist", T), ("twist_rate", motion.Td[i]), ("momentum", P),
+            ("momentum_world", lie.Ad(lie.H_inv(H0w)).T @ P), ("wrench", loads.W[i]), ("kinetic", kin),
+            ("potential", pot))]
         kin_total, pot_total = kin_total + kin, pot_total + pot
-    for i in q:
-        L = links[i]
-        Tp = ca.DM.zeros(6) if L.parent < 0 else T[L.parent]
+    return items, kin_total, pot_total
+
+
+def _joint_outputs(links: list[Link], motion: _Motion, loads: _Loads, ports: _Ports) -> list:
+    """Each moving joint's q, qdot, qddot, effort and power balance over its three ports (4.5-4.12)."""
+    items = []
+    for i in motion.q:
+        L, W = links[i], loads.W[i]
+        _, Tp, _ = motion.of_parent(L)
         # power into the joint from its actuator, parent and child ports: zero (4.5-4.12)
-        residual = ca.dot(effort[i], qd[i]) + ca.dot(Tp, A[i].T @ W[i]) - ca.dot(T[i], W[i])
-        for key, expr in (("q", q[i]), ("qdot", qd[i]), ("qddot", qdd[i]), ("effort", effort[i]),
-                          ("power_residual", residual)):
-            out(f"{key}/{L.name}", expr)
-    i_root = next(i for i, L in enumerate(links) if L.name == root.name)
-    if not links[i_root].free_flyer:  # the stand's wrench on the parent, parent frame
-        out("reaction", W[i_root])
-    for key, P in powers.items():
-        out(key, P)
-    for key, expr in {**air["outputs"], **_air_world(links, H0w, air["outputs"])}.items():
-        out(key, expr)
-    for name, outs in motor_outs.items():
-        for key, expr in outs.items():
-            out(f"motor/{name}/{key}", expr)
-    out("stored", stored_total)
-    out("kinetic", kin_total)
-    out("potential", pot_total + sum((potential_joint[i] for i in potential_joint if links[i].stand),
-                                     ca.SX(0)))
-    out("work", work)
-    outputs = ca.Function("outputs", [t, x, z, u], [ca.vertcat(*ys)], ["t", "x", "z", "u"], ["y"])
-    M = ca.jacobian(alg, z)
-    b = ca.substitute(alg, z, ca.DM.zeros(z.shape))
-    residual_jac = ca.Function("residual_jac", [t, x, u], [M, b], ["t", "x", "u"], ["M", "b"])
-    return System(model, links, dae, v.x_names, v.z_names, np.array(v.x0, float), outputs,
-                  layout, residual_jac, [links[i].name for i in user],
-                  [links[i].name for i in q], v.u_names, z_explicit, _local=v.local)
+        residual = (ca.dot(ports.effort[i], motion.qd[i]) + ca.dot(Tp, motion.A[i].T @ W)
+                    - ca.dot(motion.T[i], W))
+        items += [(f"{key}/{L.name}", expr) for key, expr in (
+            ("q", motion.q[i]), ("qdot", motion.qd[i]), ("qddot", motion.qdd[i]), ("effort", ports.effort[i]),
+            ("power_residual", residual))]
+    return items
 
 
 _SPARSE_RANK = {"wrench": 0, "twist_rate": 1, "twist": 2, "pose": 3, "qddot": 4}

@@ -40,7 +40,7 @@ second), so over 10 s even the round-off's asymmetry grows to ``sides_max_diff``
 not the flexibility: the rigid wing grows alike under the same kick (it stays symmetric
 unkicked only because its round-off is exactly symmetric). It is the test bed: with y
 free as well, or z held too, the roll only drifts as the kick's angular momentum makes it
-(tests/test_issue3_problems.py). The body heaves (z free) while the stand holds it
+(tests/test_problems_thesis_joints_robird.py). The body heaves (z free) while the stand holds it
 sideways (y held) at its origin, most likely making the roll a pendulum on a vertically
 shaken pivot whose flapping-averaged restoring moment has the destabilising sign. So the thesis's "behave exactly
 the same" holds for the equations, but only for a while for the motion. An independent

@@ -11,7 +11,7 @@ import phocp as ph
 import test_pinocchio as tp
 from momentum_balance import assert_momentum_balance
 from phocp import aero, inertia, profiles
-from test_aero import _flapper
+from test_air_strips import _flapper
 from test_drives import _two_motors
 from test_explicit import MODELS, flexible_wing
 from test_physics import lopsided

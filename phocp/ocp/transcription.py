@@ -216,26 +216,137 @@ class Transcription:
 
 
 def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
-    ctx.find_quadratures()
-    st, sys, tab = ctx.st, ctx.sys, ctx.method.tableau
+    """The NLP of the checked statement ``ctx``, section by section as the module's docstring lays it out."""
     N, d = ctx.method.N, ctx.method.degree
-    dae = sys.dae
+    var = _variables(ctx)
+    pt = _collocation_point(ctx, var)
+    sc, physical, point = _dynamics(ctx, var, pt)
+    final, fin_lb, fin_ub = _final_conditions(ctx, var, pt, sc)
+    n_out = point.size1_out(0)
+    phi_final = N * d * n_out
+    n_phi = phi_final + len(fin_lb)
+    R = _Rows()
+    for k in range(N):   # interval by interval: the dynamics at its points, then its continuity
+        _dynamics_rows(R, ctx, var, pt, n_out, k)
+        _continuity_rows(R, ctx, var, k)
+    _mean_rows(R, ctx, var, pt, n_out)
+    lbx, ubx = _variable_bounds(ctx, var)
+    _boundary_conditions(R, ctx, var, sc, lbx, ubx)
+    _final_rows(R, fin_lb, fin_ub, phi_final)
+    Sw = _variable_scales(ctx, var, sc)
+    c, a, Q, objective_terms = _objective(ctx, var, pt, sc, Sw, n_out, n_phi)
+    nlp = BlockNLP(var.L.n_w, _blocks(ctx, var, point, final), _sparse(R.A, R.n, var.L.n_w),
+                   _sparse(R.B, R.n, n_phi), c, a, Q)
+    nlp_dict, derivs, opts, solver = _solver(ctx, settings, nlp)
+    functions = {"point": point, "final": final, "nlp": nlp_dict, "derivatives": derivs,
+                 "options": opts, "physical": physical, "objective_terms": objective_terms}
+    return Transcription(ctx.st, ctx.method, settings, ctx.h, var.L, ctx.xc, ctx.quad, var.actuated,
+                         tuple(sorted({c.joint for c in ctx.actuated(None)})),
+                         var.T0, nlp, solver, lbx / Sw, ubx / Sw, np.array(R.lb), np.array(R.ub),
+                         tuple(R.groups), functions, Sw, float(sc["J"]), sc,
+                         time.perf_counter() - start)
+
+
+@dataclass(frozen=True)
+class _Variables:
+    """The NLP's variables: their layout, their counts per point, the coordinates with a
+    slack (PositiveWork without smoothing, in slack order) and the horizon's guess."""
+    L: Layout
+    nx: int
+    nz: int
+    nu: int
+    ns: int
+    actuated: tuple
+    T0: float
+
+
+@dataclass(frozen=True)
+class _Point:
+    """One collocation point in physical units: its parameters ``par`` (t = par0 T,
+    h = par1 T) and variables ``v`` = (T, x, z, u, s), and the expressions the NLP reads
+    off it: the DAE's residuals, the positive power its slacks bound, the path and mean
+    constraints and each objective term's weighted integrand (``parts``)."""
+    par: ca.SX
+    v: ca.SX
+    Tsym: ca.SX
+    xs: ca.SX
+    x_full: ca.SX
+    hstep: ca.SX
+    ode: ca.SX
+    alg: ca.SX
+    ss: ca.SX
+    power: ca.SX
+    path: ca.SX
+    path_lb: np.ndarray
+    path_ub: np.ndarray
+    means: ca.SX
+    parts: list
+    integrand: ca.SX
+    has_L: bool
+
+
+# -- variables ---------------------------------------------------------------------------
+def _variables(ctx: Context) -> _Variables:
+    """The variables: the states collocated (the rest left to quadrature), the slacks, the layout."""
+    ctx.find_quadratures()
+    dae = ctx.sys.dae
     nx, nz, nu = len(ctx.xc), dae["z"].numel(), dae["u"].numel()
-    terms = st.objective
     actuated: list[Coordinate] = []
-    for term in terms:
+    for term in ctx.st.objective:
         if isinstance(term, PositiveWork) and term.smoothing is None:
             for c in ctx.actuated(term.joints):
                 if all((c.internal, c.internal_index) != (a.internal, a.internal_index) for a in actuated):
                     actuated.append(c)
     ns = len(actuated)
-    L = Layout.of(N, d, nx, nz, nu, ns, ctx.free_time, tab.ends_on_root)
-    T0 = st.horizon.guess if ctx.free_time else float(st.horizon)
+    L = Layout.of(ctx.method.N, ctx.method.degree, nx, nz, nu, ns, ctx.free_time, ctx.method.tableau.ends_on_root)
+    T0 = ctx.st.horizon.guess if ctx.free_time else float(ctx.st.horizon)
+    return _Variables(L, nx, nz, nu, ns, tuple(actuated), T0)
 
-    # one collocation point, in physical units
+
+def _variable_bounds(ctx: Context, var: _Variables) -> tuple[np.ndarray, np.ndarray]:
+    """``(lbx, ubx)`` in physical units: the slacks' sign, the free horizon's range, the statement's bounds."""
+    st, L = ctx.st, var.L
+    lbx, ubx = np.full(L.n_w, -np.inf), np.full(L.n_w, np.inf)
+    lbx[L.Sc.ravel()] = 0.0
+    if ctx.free_time:
+        lbx[L.T], ubx[L.T] = st.horizon.lower, st.horizon.upper
+    states = np.concatenate([L.X[1:].reshape(-1, var.nx), L.Xc.reshape(-1, var.nx)])
+    for bnd in st.bounds:
+        for crd in ctx.coordinates(bnd.name):
+            for what in ("q", "qdot"):
+                iv = getattr(bnd, what)
+                i = ctx.x_index(crd, what)
+                if iv is not None and i is not None:
+                    lbx[states[:, i]] = np.maximum(lbx[states[:, i]], iv[0])
+                    ubx[states[:, i]] = np.minimum(ubx[states[:, i]], iv[1])
+            if bnd.qddot is not None and ctx.kind(crd) == "control":
+                ui = L.Uc[:, :, ctx.u_index(crd)].ravel()
+                lbx[ui] = np.maximum(lbx[ui], bnd.qddot[0])
+                ubx[ui] = np.minimum(ubx[ui], bnd.qddot[1])
+    return lbx, ubx
+
+
+def _variable_scales(ctx: Context, var: _Variables, sc: dict) -> np.ndarray:
+    """Every variable's scale ``Sw``: ``w = Sw * (what IPOPT sees)`` (:mod:`phocp.ocp.scaling`)."""
+    L = var.L
+    Sw = np.ones(L.n_w)
+    Sw[L.X] = sc["x"]
+    Sw[L.Xc] = sc["x"]
+    Sw[L.Zc] = sc["z"]
+    Sw[L.Uc] = sc["u"]
+    Sw[L.Sc] = sc["s"]
+    if ctx.free_time:
+        Sw[L.T] = sc["T"]
+    return Sw
+
+
+# -- dynamics at the collocation points --------------------------------------------------
+def _collocation_point(ctx: Context, var: _Variables) -> _Point:
+    """One collocation point's symbols and the expressions of them, in physical units."""
+    sys, dae = ctx.sys, ctx.sys.dae
     Tsym = ca.SX.sym("T") if ctx.free_time else ca.SX(1.0)
     par = ca.SX.sym("par", 2)          # t = par0 T, h = par1 T
-    xs, zs, us, ss = (ca.SX.sym(n, k) for n, k in (("x", nx), ("z", nz), ("u", nu), ("s", ns)))
+    xs, zs, us, ss = (ca.SX.sym(n, k) for n, k in (("x", var.nx), ("z", var.nz), ("u", var.nu), ("s", var.ns)))
     x_full = ctx.full_state(xs)
     t, hstep = par[0] * Tsym, par[1] * Tsym
     y_sys = sys.outputs(dae["t"], dae["x"], dae["z"], dae["u"])
@@ -243,16 +354,155 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
                                 [t, x_full, zs, us])
     sig = Signals(ctx.h, y, t)
     power = ca.vertcat(*[sig.raw(f"effort/{c.internal}")[c.internal_index] * sig.raw(f"qdot/{c.internal}")[c.internal_index]
-                         for c in actuated]) if ns else ca.SX(0, 1)
+                         for c in var.actuated]) if var.ns else ca.SX(0, 1)
+    path, path_lb, path_ub, means = _path_and_mean_expressions(ctx.st, sig)
+    parts = _objective_integrand(ctx, var, sig, us, ss)
+    integrand = sum(parts, ca.SX(0))
+    has_L = not (integrand.is_constant() and float(integrand) == 0.0)
+    v = ca.vertcat(*([Tsym] if ctx.free_time else []), xs, zs, us, ss)
+    return _Point(par, v, Tsym, xs, x_full, hstep, ode, alg, ss, power, path, path_lb, path_ub, means,
+                  parts, integrand, has_L)
+
+
+def _dynamics(ctx: Context, var: _Variables, pt: _Point) -> tuple[dict, ca.Function, ca.Function]:
+    """``(scales, physical, point)``: the probed scales and the point's function, scaled to about one."""
+    physical = ca.Function("point_physical", [pt.par, pt.v], [pt.power, pt.integrand])
+    sc = probe_scales(ctx, var.T0, physical, var.ns)
+    Sv = np.concatenate([[sc["T"]] if ctx.free_time else [], sc["x"], sc["z"], sc["u"], sc["s"]])
+    v_tilde = ca.SX.sym("v", pt.v.numel())
+    outs = [-pt.hstep * pt.ode[ctx.xc] / sc["x"], pt.alg / sc["alg"], (pt.ss - pt.power) / sc["s"], pt.path,
+            pt.means] + ([pt.hstep * pt.integrand / sc["J"]] if pt.has_L else [])
+    scaled = ca.substitute(ca.vertcat(*outs), pt.v, ca.DM(Sv) * v_tilde)
+    point = ca.Function("collocation_point", [pt.par, v_tilde], [ca.cse(scaled)])
+    return sc, physical, point
+
+
+def _dynamics_rows(R: _Rows, ctx: Context, var: _Variables, pt: _Point, n_out: int, k: int) -> None:
+    """Interval k's rows at its points: ``sum_r C[r, j] x_kr - h ode = 0``, ``alg = 0``, ``s >= power``, paths."""
+    tab, d, L = ctx.method.tableau, ctx.method.degree, var.L
+    nx, nz, ns, n_path = var.nx, var.nz, var.ns, pt.path.numel()
+    for j in range(d):
+        base = (k * d + j) * n_out
+        rows = R.add("collocation", nx, 0.0, 0.0)
+        for i, r in enumerate(rows):
+            R.A.append((r, L.X[k, i], tab.C[0, j]))
+            for m in range(d):
+                R.A.append((r, L.Xc[k, m, i], tab.C[m + 1, j]))
+            R.B.append((r, base + i, 1.0))
+        for name, count, lb, ub, off in (("algebraic", nz, 0.0, 0.0, nx),
+                                         ("positive power slack", ns, 0.0, np.inf, nx + nz),
+                                         ("path", n_path, pt.path_lb, pt.path_ub, nx + nz + ns)):
+            if count:
+                rows = R.add(name, count, lb, ub)
+                R.B += [(r, base + off + i, 1.0) for i, r in enumerate(rows)]
+
+
+def _blocks(ctx: Context, var: _Variables, point: ca.Function, final: ca.Function | None) -> list[Block]:
+    """The block functions and the variables their instances read: every collocation point; x_N if final."""
+    tab, N, d, L = ctx.method.tableau, ctx.method.N, ctx.method.degree, var.L
+    times = (np.arange(N)[:, None] + tab.roots[None, :]) / N
+    params = np.vstack([times.ravel(), np.full(N * d, 1.0 / N)])
+    if not ctx.free_time:
+        params = params * var.T0
+    index = np.array([np.concatenate([[L.T] if ctx.free_time else [], L.Xc[k, j], L.Zc[k, j],
+                                      L.Uc[k, j], L.Sc[k, j]])
+                      for k in range(N) for j in range(d)], int).T
+    blocks = [Block("collocation_point", point, params, index)]
+    if final is not None:
+        blocks.append(Block("final", final, np.zeros((0, 1)),
+                            np.concatenate([[L.T] if ctx.free_time else [], L.X[N]]).astype(int)[:, None]))
+    return blocks
+
+
+# -- continuity ----------------------------------------------------------------------------
+def _continuity_rows(R: _Rows, ctx: Context, var: _Variables, k: int) -> None:
+    """Interval k's continuity ``x_{k+1} = sum_r D[r] x_kr``; none when ``x_{k+1}`` is the last root's state (Radau)."""
+    tab, d, L = ctx.method.tableau, ctx.method.degree, var.L
+    if tab.ends_on_root:   # X[k + 1] is the last root's state (Layout.of)
+        return
+    rows = R.add("continuity", var.nx, 0.0, 0.0)
+    for i, r in enumerate(rows):
+        R.A.append((r, L.X[k + 1, i], 1.0))
+        R.A.append((r, L.X[k, i], -tab.D[0]))
+        for m in range(d):
+            if tab.D[m + 1] != 0.0:
+                R.A.append((r, L.Xc[k, m, i], -tab.D[m + 1]))
+
+
+# -- boundary conditions, periodicity, final conditions ------------------------------------
+def _boundary_conditions(R: _Rows, ctx: Context, var: _Variables, sc: dict, lbx: np.ndarray, ubx: np.ndarray) -> None:
+    """The start fixed by ``lbx``, ``ubx`` (an orbit's only in its gauge), the orbit's rows and the periodicity rows."""
+    st, N, L = ctx.st, ctx.method.N, var.L
+    if st.orbit is None:
+        lbx[L.X[0]] = ubx[L.X[0]] = ctx.sys.x0[ctx.xc]
+    else:   # a free start, but for the gauge the orbit fixes (Context.orbit_rows)
+        orbit_rows, orbit_fixed = ctx.orbit_rows()
+        for i, value in orbit_fixed.items():
+            lbx[L.X[0, i]] = ubx[L.X[0, i]] = value
+        for i, amount in orbit_rows:   # on the scaled states, like every linear row
+            r = R.add("orbit", 1, amount / sc["x"][i], amount / sc["x"][i])[0]
+            R.A += [(r, L.X[N, i], 1.0), (r, L.X[0, i], -1.0)]
+    for c in ctx.periodic_coordinates():
+        for what in ("q", "qdot"):
+            i = ctx.x_index(c, what)
+            if i is None:
+                continue
+            r = R.add("periodic", 1, 0.0, 0.0)[0]
+            R.A += [(r, L.X[N, i], 1.0), (r, L.X[0, i], -1.0)]
+
+
+def _final_conditions(ctx: Context, var: _Variables, pt: _Point,
+                      sc: dict) -> tuple[ca.Function | None, np.ndarray, np.ndarray]:
+    """``(final, lb, ub)``: the final conditions as a function of the scaled (T, x_N) (or None), their bounds."""
+    fin, fin_lb, fin_ub = ctx.final_conditions(pt.x_full, pt.Tsym)
+    if ctx.problems:
+        raise ProblemError(ctx.st.model.name, ctx.problems)
+    vN = ca.vertcat(*([pt.Tsym] if ctx.free_time else []), pt.xs)
+    SvN = np.concatenate([[sc["T"]] if ctx.free_time else [], sc["x"]])
+    vN_tilde = ca.SX.sym("v", vN.numel())
+    final = ca.Function("final", [ca.SX.sym("p", 0), vN_tilde],
+                        [ca.cse(ca.substitute(fin, vN, ca.DM(SvN) * vN_tilde))]) if fin.numel() else None
+    return final, fin_lb, fin_ub
+
+
+def _final_rows(R: _Rows, fin_lb: np.ndarray, fin_ub: np.ndarray, phi_final: int) -> None:
+    """The final conditions' rows, reading the final block's outputs (from ``phi_final`` in Phi)."""
+    if len(fin_lb):
+        rows = R.add("final", len(fin_lb), fin_lb, fin_ub)
+        R.B += [(r, phi_final + i, 1.0) for i, r in enumerate(rows)]
+
+
+# -- path and mean constraints ---------------------------------------------------------------
+def _path_and_mean_expressions(st: Statement, sig: Signals) -> tuple[ca.SX, np.ndarray, np.ndarray, ca.SX]:
+    """``(path, lb, ub, means)``: the path constraints at a point with their bounds, and the means' integrands."""
     paths, path_lb, path_ub = [], [], []
     for pc in st.paths:
         e = ca.vec(ca.SX(pc.fn(sig)))
         paths.append(e)
         path_lb.append(np.broadcast_to(np.asarray(pc.lower, float), (e.numel(),)))
         path_ub.append(np.broadcast_to(np.asarray(pc.upper, float), (e.numel(),)))
-    parts = []   # each term's weighted integrand (0 for FinalTime and jerk); their sum is the integrand
-    slack_of = {(c.internal, c.internal_index): k for k, c in enumerate(actuated)}
-    for term in terms:
+    path = ca.vertcat(*paths) if paths else ca.SX(0, 1)
+    means = ca.vertcat(*[ca.SX(m.fn(sig)) for m in st.means]) if st.means else ca.SX(0, 1)
+    return (path, np.concatenate(path_lb) if paths else np.zeros(0),
+            np.concatenate(path_ub) if paths else np.zeros(0), means)
+
+
+def _mean_rows(R: _Rows, ctx: Context, var: _Variables, pt: _Point, n_out: int) -> None:
+    """The means' rows: ``(1/T) int = sum over the points of B_j / N`` of the integrand."""
+    tab, N, d = ctx.method.tableau, ctx.method.N, ctx.method.degree
+    first = var.nx + var.nz + var.ns + pt.path.numel()   # the means' place in a point's outputs
+    for m, mc in enumerate(ctx.st.means):
+        r = R.add("mean", 1, mc.lower, mc.upper)[0]
+        R.B += [(r, (k * d + j) * n_out + first + m, tab.B[j] / N)
+                for k in range(N) for j in range(d)]
+
+
+# -- objective -------------------------------------------------------------------------------
+def _objective_integrand(ctx: Context, var: _Variables, sig: Signals, us: ca.SX, ss: ca.SX) -> list:
+    """Each term's weighted integrand at a point (0 for FinalTime and jerk); their sum is the integrand."""
+    parts = []
+    slack_of = {(c.internal, c.internal_index): k for k, c in enumerate(var.actuated)}
+    for term in ctx.st.objective:
         part = ca.SX(0)
         if isinstance(term, PositiveWork) and term.smoothing is None:
             part += term.weight * sum(ss[slack_of[(c.internal, c.internal_index)]]
@@ -271,165 +521,41 @@ def assemble_nlp(ctx: Context, settings: Ipopt, start: float) -> Transcription:
                 [c for n in term.joints for c in ctx.coordinates(n)]
             part += term.weight * sum(us[ctx.u_index(c)] ** 2 for c in cs)
         parts.append(part)
-    integrand = sum(parts, ca.SX(0))
-    has_L = not (integrand.is_constant() and float(integrand) == 0.0)
-    path = ca.vertcat(*paths) if paths else ca.SX(0, 1)
-    n_path = path.numel()
-    means = ca.vertcat(*[ca.SX(m.fn(sig)) for m in st.means]) if st.means else ca.SX(0, 1)
-    n_mean = means.numel()
-    v = ca.vertcat(*([Tsym] if ctx.free_time else []), xs, zs, us, ss)
-    physical = ca.Function("point_physical", [par, v], [power, integrand])
-    per_term = ca.Function("objective_terms", [par, v], [hstep * ca.vertcat(*parts)])
+    return parts
 
-    # scaling: every variable, row and the objective to about one (see _scales)
-    sc = probe_scales(ctx, T0, physical, ns)
-    Sv = np.concatenate([[sc["T"]] if ctx.free_time else [], sc["x"], sc["z"], sc["u"], sc["s"]])
-    v_tilde = ca.SX.sym("v", v.numel())
-    outs = [-hstep * ode[ctx.xc] / sc["x"], alg / sc["alg"], (ss - power) / sc["s"], path, means] + \
-        ([hstep * integrand / sc["J"]] if has_L else [])
-    scaled = ca.substitute(ca.vertcat(*outs), v, ca.DM(Sv) * v_tilde)
-    point = ca.Function("collocation_point", [par, v_tilde], [ca.cse(scaled)])
 
-    # final conditions
-    fin, fin_lb, fin_ub = ctx.final_conditions(x_full, Tsym)
-    if ctx.problems:
-        raise ProblemError(st.model.name, ctx.problems)
-    vN = ca.vertcat(*([Tsym] if ctx.free_time else []), xs)
-    SvN = np.concatenate([[sc["T"]] if ctx.free_time else [], sc["x"]])
-    vN_tilde = ca.SX.sym("v", vN.numel())
-    final = ca.Function("final", [ca.SX.sym("p", 0), vN_tilde],
-                        [ca.cse(ca.substitute(fin, vN, ca.DM(SvN) * vN_tilde))]) if fin.numel() else None
-
-    # blocks
-    times = (np.arange(N)[:, None] + tab.roots[None, :]) / N
-    params = np.vstack([times.ravel(), np.full(N * d, 1.0 / N)])
-    if not ctx.free_time:
-        params = params * T0
-    index = np.array([np.concatenate([[L.T] if ctx.free_time else [], L.Xc[k, j], L.Zc[k, j],
-                                      L.Uc[k, j], L.Sc[k, j]])
-                      for k in range(N) for j in range(d)], int).T
-    blocks = [Block("collocation_point", point, params, index)]
-    if final is not None:
-        blocks.append(Block("final", final, np.zeros((0, 1)),
-                            np.concatenate([[L.T] if ctx.free_time else [], L.X[N]]).astype(int)[:, None]))
-    n_out = point.size1_out(0)
-    phi_final = N * d * n_out
-
-    # constraints
-    R = _Rows()
-    for k in range(N):
-        for j in range(d):
-            base = (k * d + j) * n_out
-            rows = R.add("collocation", nx, 0.0, 0.0)
-            for i, r in enumerate(rows):
-                R.A.append((r, L.X[k, i], tab.C[0, j]))
-                for m in range(d):
-                    R.A.append((r, L.Xc[k, m, i], tab.C[m + 1, j]))
-                R.B.append((r, base + i, 1.0))
-            for name, count, lb, ub, off in (("algebraic", nz, 0.0, 0.0, nx),
-                                             ("positive power slack", ns, 0.0, np.inf, nx + nz),
-                                             ("path", n_path, np.concatenate(path_lb) if paths else 0.0,
-                                              np.concatenate(path_ub) if paths else 0.0, nx + nz + ns)):
-                if count:
-                    rows = R.add(name, count, lb, ub)
-                    R.B += [(r, base + off + i, 1.0) for i, r in enumerate(rows)]
-        if tab.ends_on_root:   # X[k + 1] is the last root's state (Layout.of)
-            continue
-        rows = R.add("continuity", nx, 0.0, 0.0)
-        for i, r in enumerate(rows):
-            R.A.append((r, L.X[k + 1, i], 1.0))
-            R.A.append((r, L.X[k, i], -tab.D[0]))
-            for m in range(d):
-                if tab.D[m + 1] != 0.0:
-                    R.A.append((r, L.Xc[k, m, i], -tab.D[m + 1]))
-    for m, mc in enumerate(st.means):   # (1/T) int = sum over the points of B_j / N
-        r = R.add("mean", 1, mc.lower, mc.upper)[0]
-        R.B += [(r, (k * d + j) * n_out + nx + nz + ns + n_path + m, tab.B[j] / N)
-                for k in range(N) for j in range(d)]
-    if st.orbit is not None:
-        orbit_rows, orbit_fixed = ctx.orbit_rows()
-        for i, amount in orbit_rows:   # on the scaled states, like every linear row
-            r = R.add("orbit", 1, amount / sc["x"][i], amount / sc["x"][i])[0]
-            R.A += [(r, L.X[N, i], 1.0), (r, L.X[0, i], -1.0)]
-    for c in ctx.periodic_coordinates():
-        for what in ("q", "qdot"):
-            i = ctx.x_index(c, what)
-            if i is None:
-                continue
-            r = R.add("periodic", 1, 0.0, 0.0)[0]
-            R.A += [(r, L.X[N, i], 1.0), (r, L.X[0, i], -1.0)]
-    if final is not None:
-        rows = R.add("final", fin.numel(), fin_lb, fin_ub)
-        R.B += [(r, phi_final + i, 1.0) for i, r in enumerate(rows)]
-    n_phi = phi_final + (fin.numel() if final is not None else 0)
-    A = _sparse(R.A, R.n, L.n_w)
-    B = _sparse(R.B, R.n, n_phi)
-
-    # objective
+def _objective(ctx: Context, var: _Variables, pt: _Point, sc: dict, Sw: np.ndarray, n_out: int, n_phi: int):
+    """``(c, a, Q, (per_term, forms))``: the quadrature weights, T, the jerk form (scaled), and the terms one by one."""
+    tab, N, d, L = ctx.method.tableau, ctx.method.N, ctx.method.degree, var.L
     c = np.zeros(n_phi)
-    if has_L:
+    if pt.has_L:
         for k in range(N):
             for j in range(d):
                 c[(k * d + j) * n_out + n_out - 1] = tab.B[j]
     a = np.zeros(L.n_w)
     forms = []   # per term, in physical units: value = sum_kj B_j per_term_kj + lin.w + w.Q.w / 2
-    for term in terms:
+    for term in ctx.st.objective:
         lin = np.zeros(L.n_w)
         if isinstance(term, FinalTime):
             a[L.T] += term.weight * sc["T"] / sc["J"]
             lin[L.T] = term.weight
-        forms.append((lin, ctx.jerk_form(L, T0, [term])))
-    Q = ctx.jerk_form(L, T0)
-
-
-    # variable bounds
-    lbx, ubx = np.full(L.n_w, -np.inf), np.full(L.n_w, np.inf)
-    if st.orbit is None:
-        lbx[L.X[0]] = ubx[L.X[0]] = sys.x0[ctx.xc]
-    else:   # a free start, but for the gauge the orbit fixes (Context.orbit_rows)
-        for i, value in orbit_fixed.items():
-            lbx[L.X[0, i]] = ubx[L.X[0, i]] = value
-    lbx[L.Sc.ravel()] = 0.0
-    if ctx.free_time:
-        lbx[L.T], ubx[L.T] = st.horizon.lower, st.horizon.upper
-    states = np.concatenate([L.X[1:].reshape(-1, nx), L.Xc.reshape(-1, nx)])
-    for bnd in st.bounds:
-        for crd in ctx.coordinates(bnd.name):
-            for what in ("q", "qdot"):
-                iv = getattr(bnd, what)
-                i = ctx.x_index(crd, what)
-                if iv is not None and i is not None:
-                    lbx[states[:, i]] = np.maximum(lbx[states[:, i]], iv[0])
-                    ubx[states[:, i]] = np.minimum(ubx[states[:, i]], iv[1])
-            if bnd.qddot is not None and ctx.kind(crd) == "control":
-                ui = L.Uc[:, :, ctx.u_index(crd)].ravel()
-                lbx[ui] = np.maximum(lbx[ui], bnd.qddot[0])
-                ubx[ui] = np.minimum(ubx[ui], bnd.qddot[1])
-
-    Sw = np.ones(L.n_w)
-    Sw[L.X] = sc["x"]
-    Sw[L.Xc] = sc["x"]
-    Sw[L.Zc] = sc["z"]
-    Sw[L.Uc] = sc["u"]
-    Sw[L.Sc] = sc["s"]
-    if ctx.free_time:
-        Sw[L.T] = sc["T"]
-
+        forms.append((lin, ctx.jerk_form(L, var.T0, [term])))
+    Q = ctx.jerk_form(L, var.T0)
     if Q is not None:
         Q = sp.diags(Sw) @ Q @ sp.diags(Sw) / sc["J"]
-    nlp = BlockNLP(L.n_w, blocks, A, B, c, a, Q)
+    per_term = ca.Function("objective_terms", [pt.par, pt.v], [pt.hstep * ca.vertcat(*pt.parts)])
+    return c, a, Q, (per_term, forms)
+
+
+# -- the NLP ---------------------------------------------------------------------------------
+def _solver(ctx: Context, settings: Ipopt, nlp: BlockNLP) -> tuple[dict, dict, dict, ca.Function]:
+    """``(nlp, derivatives, options, solver)``: the NLP for ``nlpsol``, IPOPT's derivatives and options, the solver."""
     nlp_dict, derivs = nlp.functions(settings.structured, settings.compiled and settings.structured)
     opts = dict(settings.casadi_options(), **derivs)
     if settings.mumps_pivot_order is None:
         opts["ipopt"]["mumps_pivot_order"] = 5 if ctx.free_time else 0
     solver = ca.nlpsol("phocp_ocp", "ipopt", nlp_dict, opts)
-    functions = {"point": point, "final": final, "nlp": nlp_dict, "derivatives": derivs,
-                 "options": opts, "physical": physical, "objective_terms": (per_term, forms)}
-    return Transcription(st, ctx.method, settings, ctx.h, L, ctx.xc, ctx.quad, tuple(actuated),
-                         tuple(sorted({c.joint for c in ctx.actuated(None)})),
-                         T0, nlp, solver, lbx / Sw, ubx / Sw, np.array(R.lb), np.array(R.ub),
-                         tuple(R.groups), functions, Sw, float(sc["J"]), sc,
-                         time.perf_counter() - start)
+    return nlp_dict, derivs, opts, solver
 
 
 def _sparse(entries, nrow, ncol):
