@@ -50,7 +50,7 @@ import numpy as np  # noqa: E402
 
 import phocp as ph  # noqa: E402
 from phocp.problems import bat_turn, bat_turn_map  # noqa: E402
-from phocp.sweep import _chains, point_key  # noqa: E402
+from phocp.outputs.sweep import _chains, point_key  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 FLAP_PEAKS_DEG = (45.0, 40.0)

@@ -2,17 +2,21 @@
 port-Hamiltonian way, simulated with IDAS and optimised with IPOPT through CasADi."""
 __version__ = "0.1.0"
 
-from . import aero, inertia, lie, profiles, split, urdf
-from .assemble import System, assemble
-from .drives import CrankRod, DCMotor, Drive, Effort, Input, SpringDamper, Velocity, VoltageSource
-from .joints import (Cylindrical, Fixed, Free6, Joint, MultiDof, Planar, Prismatic, Revolute, Screw,
-                     Spherical, Universal)
-from .model import TESTBED_DOFS, Model, ModelError, pose
-from .result import Result, load_result
-from .simulate import LimitWarning, SimulationError, SimulationInterrupted, simulate
-from .split import momentum_split, motion_split
-from .urdf import from_urdf
-from .sweep import SweepTable, sweep, sweep_table
+from . import aero
+from .maths import inertia, lie
+from .model import profiles
+from .results import split
+from .outputs import urdf
+from .system.assemble import System, assemble
+from .model.drives import CrankRod, DCMotor, Drive, Effort, Input, SpringDamper, Velocity, VoltageSource
+from .model.joints import (Cylindrical, Fixed, Free6, Joint, MultiDof, Planar, Prismatic, Revolute,
+                           Screw, Spherical, Universal)
+from .model.tree import TESTBED_DOFS, Model, ModelError, pose
+from .results.result import Result, load_result
+from .simulation.simulate import LimitWarning, SimulationError, SimulationInterrupted, simulate
+from .results.split import momentum_split, motion_split
+from .outputs.urdf import from_urdf
+from .outputs.sweep import SweepTable, sweep, sweep_table
 from ._checkout import attach_problems as _attach_problems
 
 _attach_problems(__name__, __file__)

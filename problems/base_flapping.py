@@ -21,7 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, profiles, report, viz
+from phocp import inertia, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.2, fig 5.2-5.4"
 T_FINAL, DT = 20.0, 0.01

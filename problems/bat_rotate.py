@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import report, viz
+from phocp.outputs import report, viz
 from phocp.ocp import positive_work
 
 try:

@@ -30,7 +30,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import ocp, report, viz
+from phocp import ocp
+from phocp.outputs import report, viz
 
 try:
     from . import _bat, bat_rotate

@@ -42,7 +42,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import aero, ocp, report, split, viz
+from phocp import aero, ocp, split
+from phocp.outputs import report, viz
 
 try:
     from . import _bat, bat_turn

@@ -59,7 +59,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, lie, profiles
+from phocp.outputs import report, viz
 
 try:
     from . import _bat

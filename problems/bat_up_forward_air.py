@@ -48,7 +48,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import aero, report, split, viz
+from phocp import aero, split
+from phocp.outputs import report, viz
 
 try:
     from . import bat_up_forward as buf

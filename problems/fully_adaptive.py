@@ -39,7 +39,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, profiles, report, viz
+from phocp import inertia, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.5, table 5.3, fig 5.15-5.16"
 G0 = 9.80665

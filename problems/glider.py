@@ -44,7 +44,8 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import aero, inertia, ocp, report, viz
+from phocp import aero, inertia, ocp
+from phocp.outputs import report, viz
 
 THESIS = "6.2 (air: future work)"
 G0, RHO = 9.80665, 1.225

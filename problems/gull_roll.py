@@ -28,7 +28,8 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, lie, ocp, profiles, report, viz
+from phocp import inertia, lie, ocp, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.3, table 5.1 (optimal control)"
 BODY = {"mass": 0.730, "length": 0.70, "radius": 0.15}

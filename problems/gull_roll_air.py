@@ -29,7 +29,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import ocp, report, split, viz
+from phocp import ocp, split
+from phocp.outputs import report, viz
 
 try:
     from . import bat_turn_air, gull_roll, gull_wing_air

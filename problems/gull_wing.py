@@ -46,7 +46,8 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, profiles, report, viz
+from phocp import inertia, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.3, table 5.1, fig 5.8"
 G0 = 9.80665

@@ -39,7 +39,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 import phocp as ph
-from phocp import aero, report, split, viz
+from phocp import aero, split
+from phocp.outputs import report, viz
 
 try:
     from . import gull_wing

@@ -39,7 +39,8 @@ import time
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, lie, profiles
+from phocp.outputs import report, viz
 
 THESIS = "A.2.2, fig A.11"
 G0 = 9.80665

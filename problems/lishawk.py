@@ -41,7 +41,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, lie, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.8, table 5.6, fig 5.29-5.31"
 G0 = 9.80665

@@ -39,7 +39,8 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import ocp, profiles, report, viz
+from phocp import ocp, profiles
+from phocp.outputs import report, viz
 
 try:
     from . import _bat

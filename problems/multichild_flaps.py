@@ -35,7 +35,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, lie, profiles
+from phocp.outputs import report, viz
 
 THESIS = "A.2.1, fig A.10"
 G0 = 9.80665

@@ -20,7 +20,8 @@ import numpy as np
 from scipy.special import ellipk
 
 import phocp as ph
-from phocp import inertia, lie, report, viz
+from phocp import inertia, lie
+from phocp.outputs import report, viz
 
 THESIS = "B.1"
 G0 = 9.80665

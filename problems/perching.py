@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import report, viz
+from phocp.outputs import report, viz
 
 try:
     from . import sweeping_wing as sw

@@ -56,7 +56,8 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, lie, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.9, table 5.7, fig 5.36"
 G0 = 9.80665

@@ -61,7 +61,8 @@ import functools
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, lie, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.10, table 5.8, fig 5.37-5.42"
 G0 = 9.80665

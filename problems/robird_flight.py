@@ -44,7 +44,8 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import aero, inertia, lie, ocp, profiles, report, viz
+from phocp import aero, inertia, lie, ocp, profiles
+from phocp.outputs import report, viz
 
 try:
     from . import robird

@@ -36,7 +36,7 @@ with ``J = [S_x, Ad(exp(S_x qx)) S_z]``. Both are evaluated along the simulated 
 ``constant_S_pose_drift_m``: how far the left tip lands, after one flap period, from where
 the product of exponentials puts it, when its pose is integrated from the constant-S twist.
 
-Notes: phocp's twist is ``J qdot`` (see phocp/joints.py); the test checks it against the
+Notes: phocp's twist is ``J qdot`` (see phocp/model/joints.py); the test checks it against the
 time derivative of the simulated pose. Frequencies are the peaks of the spectra of the
 tip and body coordinates over whole periods.
 """
@@ -46,7 +46,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import phocp as ph
-from phocp import inertia, lie, profiles, report, viz
+from phocp import inertia, lie, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.6, table 5.4, fig 5.18"
 G0 = 9.80665

@@ -49,7 +49,8 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, profiles, report, viz
+from phocp import inertia, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.6, table 5.5, fig 5.20-5.22"
 G0 = 9.80665

@@ -37,7 +37,8 @@ from __future__ import annotations
 import numpy as np
 
 import phocp as ph
-from phocp import inertia, profiles, report, viz
+from phocp import inertia, profiles
+from phocp.outputs import report, viz
 
 THESIS = "5.4, table 5.2, fig 5.11; B.2"
 G0 = 9.80665

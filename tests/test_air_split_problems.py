@@ -102,7 +102,7 @@ def test_readme_inertia_or_air_table_is_current(monkeypatch):
     import re
     from pathlib import Path
 
-    from phocp import cli
+    from phocp.outputs import cli
     root = Path(__file__).resolve().parents[1]
     readme = (root / "README.md").read_text()
     block = re.search(r"<!-- inertia-or-air -->\n(.*)\n<!-- /inertia-or-air -->", readme, re.S).group(1)
@@ -118,7 +118,7 @@ def test_gull_wing_airs_committed_results_are_current(tmp_path):
 
     from test_problems import _compare
 
-    from phocp import cli
+    from phocp.outputs import cli
     committed = json.loads((Path(__file__).resolve().parents[1] / "results" / "gull_wing_air" / "summary.json").read_text())
     cli.main(["run", "gull_wing_air", "--no-show", "--no-animation", "--no-view", "--out", str(tmp_path)])
     fresh = json.loads((tmp_path / "summary.json").read_text())

@@ -8,25 +8,27 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "phocp"
 
-# The layers, lowest first (ARCHITECTURE.md); within a layer the modules in import order too:
-# a module imports only those before it.
+# The layers, lowest first (ARCHITECTURE.md), each a folder of phocp/; within a layer the
+# modules in import order too: a module imports only those before it.
 LAYERS = [
-    ("maths", ["lie", "inertia"]),
-    ("model", ["profiles", "joints", "drives", "aero", "model"]),
-    ("system", ["compile", "assemble"]),
-    ("results", ["result", "split"]),
-    ("simulation", ["simulate"]),
-    ("optimal control", ["ocp.collocation", "ocp.problem", "ocp.handover", "ocp.signals", "ocp.context",
-                         "ocp.scaling", "ocp.nlp", "ocp.solution", "ocp.transcription", "ocp.refine",
-                         "ocp.outcome", "ocp"]),
-    ("outputs", ["viz", "viewer", "urdf", "report", "sweep", "cli"]),
+    ("maths", ["maths.lie", "maths.inertia", "maths"]),
+    ("aero", ["aero.surface", "aero.coefficients", "aero.atmosphere", "aero.strips", "aero"]),
+    ("model", ["model.profiles", "model.joints", "model.drives", "model.tree", "model"]),
+    ("system", ["system.compile", "system.assemble", "system"]),
+    ("results", ["results.result", "results.split", "results"]),
+    ("simulation", ["simulation.simulate", "simulation"]),
+    ("ocp", ["ocp.collocation", "ocp.problem", "ocp.handover", "ocp.signals", "ocp.context", "ocp.scaling",
+             "ocp.nlp", "ocp.solution", "ocp.transcription", "ocp.refine", "ocp.outcome", "ocp"]),
+    ("outputs", ["outputs.viz", "outputs.viewer", "outputs.urdf", "outputs.report", "outputs.sweep",
+                 "outputs.cli", "outputs"]),
 ]
 # Conveniences a user calls on a lower object that forward to an upper layer, imported
 # inside the one function that forwards (ARCHITECTURE.md, "Conveniences"):
 # (module, function, the module it forwards to).
 FORWARDS = {
-    ("model", "to_urdf", "urdf"),
-    ("result", "plot", "viz"), ("result", "plot_kinds", "viz"), ("result", "show", "viewer"),
+    ("model.tree", "to_urdf", "outputs.urdf"),
+    ("results.result", "plot", "outputs.viz"), ("results.result", "plot_kinds", "outputs.viz"),
+    ("results.result", "show", "outputs.viewer"),
     ("ocp.problem", "transcribe", "ocp.transcription"), ("ocp.problem", "solve", "ocp.transcription"),
 }
 ORDER = {m: k for k, m in enumerate(m for _, mods in LAYERS for m in mods)}
@@ -74,6 +76,8 @@ def _modules():
 def test_every_module_has_a_layer():
     assert set(_modules()) == set(ORDER), f"not in LAYERS: {sorted(set(_modules()) - set(ORDER))}; " \
                                           f"no such module: {sorted(set(ORDER) - set(_modules()))}"
+    astray = [m for folder, mods in LAYERS for m in mods if m.split(".")[0] != folder]
+    assert not astray, f"modules outside their layer's folder: {astray}"
 
 
 def test_imports_point_down_the_layers():
@@ -91,10 +95,12 @@ def test_imports_point_down_the_layers():
 def test_the_layer_check_sees_an_upward_import(tmp_path):
     """The check is not vacuous: an import of viz inside a maths function, relative or
     absolute, is seen as such."""
-    fake = tmp_path / "lie.py"
-    fake.write_text("def f():\n    from .viz import plot_result\n    import phocp.ocp.problem\n"
+    fake = tmp_path / "maths" / "lie.py"
+    fake.parent.mkdir()
+    fake.write_text("def f():\n    from ..outputs.viz import plot_result\n    import phocp.ocp.problem\n"
                     "from . import inertia\n")
-    assert list(_imports(fake, tmp_path)) == [("f", "viz"), ("f", "ocp.problem"), (None, "inertia")]
+    assert list(_imports(fake, tmp_path)) == [("f", "outputs.viz"), ("f", "ocp.problem"),
+                                              (None, "maths.inertia")]
 
 
 def test_no_function_is_longer_than_150_lines():

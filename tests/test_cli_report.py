@@ -2,7 +2,7 @@
 problem takes."""
 import pytest
 
-from phocp import cli, report
+from phocp.outputs import cli, report
 
 
 def test_run_says_where_it_wrote_and_its_headline(tmp_path, capsys):

@@ -2,7 +2,7 @@
 import casadi as ca
 import numpy as np
 
-from phocp import compile as pc
+from phocp.system import compile as pc
 
 
 def small():

@@ -1,15 +1,15 @@
 """simulate's defaults: compile="auto" compiles when it pays and falls back without a
-compiler; atol follows a tight rtol (phocp/simulate.py, phocp/compile.py)."""
+compiler; atol follows a tight rtol (phocp/simulation/simulate.py, phocp/system/compile.py)."""
 import importlib
 
 import numpy as np
 import pytest
 
 import phocp as ph
-from phocp import compile as pc
+from phocp.system import compile as pc
 from phocp import inertia, profiles
 
-sim_module = importlib.import_module("phocp.simulate")
+sim_module = importlib.import_module("phocp.simulation.simulate")
 
 
 def flapper(amplitude=0.5):

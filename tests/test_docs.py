@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 import phocp
-from phocp import inertia, lie, ocp, profiles, report, viz
+from phocp import inertia, lie, ocp, profiles
+from phocp.outputs import report, viz
 
 ROOT = Path(__file__).resolve().parents[1]
 MODULES = [phocp, ocp, inertia, lie, profiles, viz, report]

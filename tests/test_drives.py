@@ -167,7 +167,7 @@ def test_interrupted_run_keeps_what_it_had(monkeypatch, tmp_path):
     carries the samples computed so far: still the exact q = tau t^2 / (2 I) to the
     integrator's tolerance, and the same after saving and loading."""
     import importlib
-    sim = importlib.import_module("phocp.simulate")
+    sim = importlib.import_module("phocp.simulation.simulate")
     calls = []
 
     def progress(*args):

@@ -78,8 +78,8 @@ def test_a_wheel_carries_the_problems_and_an_editable_install_does_not_map_them(
             assert ("phocp", "cli") in modules and ("phocp.ocp", "handover") in modules
         assert dist.package_dir == {"": "."} and "phocp.problems" not in dist.packages
         # the 3D view's page, script and three.js (and its licence) go with the package
-        shipped = {f for f in dist.package_data.get("phocp.assets", ()) if (ROOT / "phocp" / "assets" / f).is_file()}
-        assert "phocp.assets" in dist.packages and shipped == {"viewer.html", "viewer.js", "three.min.js", "three.LICENSE"}
+        shipped = {f for f in dist.package_data.get("phocp.outputs.assets", ()) if (ROOT / "phocp" / "outputs" / "assets" / f).is_file()}
+        assert "phocp.outputs.assets" in dist.packages and shipped == {"viewer.html", "viewer.js", "three.min.js", "three.LICENSE"}
     finally:
         os.chdir(cwd)
     assert setuptools

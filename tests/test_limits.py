@@ -10,7 +10,7 @@ import pytest
 
 import phocp as ph
 from phocp import inertia, ocp, profiles
-from phocp.urdf import JointLimits
+from phocp.outputs.urdf import JointLimits
 
 
 ROD = inertia.shift(inertia.rod(0.1, 0.2, "x"), (0.1, 0, 0))   # 0.1 kg, 0.2 m, from its joint

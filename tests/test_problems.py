@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from phocp import cli
+from phocp.outputs import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = sorted(cli.problems())

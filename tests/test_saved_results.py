@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import phocp as ph
-from phocp import report, viz
+from phocp.outputs import report, viz
 
 RESULTS = Path(__file__).resolve().parents[1] / "results"
 SAVED = sorted(p.with_suffix("") for p in RESULTS.glob("*/*.npz"))

@@ -17,7 +17,7 @@ pytest.importorskip("dask.distributed")
 import cloudpickle  # noqa: E402
 
 import phocp as ph  # noqa: E402
-from phocp.sweep import local_cluster, point_key  # noqa: E402
+from phocp.outputs.sweep import local_cluster, point_key  # noqa: E402
 
 cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import tests/
 GRID = {"theta0": [0.1, 0.5, 1.0], "body": ["rod", "point"]}
@@ -234,7 +234,7 @@ def test_bad_grid_refused_before_anything_starts(grid, chains, names, tmp_path):
 
 
 def test_map_plots_the_table(cluster, serial, tmp_path):
-    from phocp import viz
+    from phocp.outputs import viz
     table = ph.sweep(period, GRID, out=tmp_path, scheduler=cluster.scheduler_address, progress=False)
     fig = viz.sweep_map(table, "period_sim")                 # a line per body over theta0
     for line in fig.axes[0].lines:
@@ -290,7 +290,7 @@ def test_phocp_run_resumes_a_stopped_map(cluster, tmp_path, monkeypatch):
     import types
     from pathlib import Path
 
-    from phocp import cli
+    from phocp.outputs import cli
     log, grid = tmp_path / "calls.log", {"theta0": [0.1, 0.5, 1.0], "body": ["rod"]}
 
     def main(argv, stop):

@@ -25,8 +25,8 @@ import pytest
 
 import phocp as ph
 from phocp import aero, inertia, lie, ocp
-from phocp.cli import problems
-from phocp.urdf import JointLimits, _rpy, apply_limits
+from phocp.outputs.cli import problems
+from phocp.outputs.urdf import JointLimits, _rpy, apply_limits
 
 pin = pytest.importorskip("pinocchio")
 yourdfpy = pytest.importorskip("yourdfpy")
@@ -392,7 +392,7 @@ def test_chain_links_read_back_as_ocp_controls(tmp_path):
 def test_cli_writes_a_problems_urdf(tmp_path, capsys):
     """``phocp urdf NAME --out FILE`` writes the problem's model; Pinocchio reads it with the
     model's DOFs; an unknown problem is refused with the known ones listed."""
-    from phocp import cli
+    from phocp.outputs import cli
     out = tmp_path / "sweep.urdf"
     assert cli.main(["urdf", "sweeping_wing", "--out", str(out)]) == 0
     assert pin.buildModelFromUrdf(str(out)).nv == sum(b.joint.dof for b in _model("sweeping_wing").bodies

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import phocp as ph
-from phocp import cli, inertia, profiles, viewer
+from phocp.outputs import cli, viewer
+from phocp import inertia, profiles
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 TIMES = (0.1, 0.35)
@@ -117,7 +118,7 @@ def test_phocp_view_writes_a_small_page(res, tmp_path, capsys):
 
 
 def test_save_motion_writes_the_view_with_the_wrenches_unless_told_not_to(res, tmp_path):
-    from phocp import report
+    from phocp.outputs import report
     args = report.parse_args("flap_view", ["--quick", "--out", str(tmp_path / "a")])
     report.save_motion(args, res, samples=40)
     data = _scene_of(tmp_path / "a" / "view.html")
@@ -164,7 +165,7 @@ def test_a_fast_wingbeat_gets_twenty_frames_a_beat_a_slow_one_sixty_a_second(tmp
     keeps at least 20 per beat of the fastest wing, also from a saved result holding only
     the poses (``phocp view``). The same model flapping at 1 Hz keeps 60 a second."""
     fast = ph.simulate(_model((25.0, 5.0)), 1.0, 1e-3)
-    from phocp.viz import _drawing
+    from phocp.outputs.viz import _drawing
     drawing = _drawing(fast.meta)
     period, body = viewer._fastest(fast.t, {b: fast.pose(b) for b in drawing}, drawing,
                                    {"body": None, "wing_L": "body", "wing_R": "body"})

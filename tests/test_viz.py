@@ -7,7 +7,8 @@ import pytest
 
 import base_flapping
 import phocp as ph
-from phocp import cli, inertia, lie, viz
+from phocp.outputs import cli, viz
+from phocp import inertia, lie
 
 
 def _axis_of(G):
@@ -212,7 +213,7 @@ def test_overlay_marks_the_points_of_a_sparse_map_only():
     """A map over three speeds shows its three points; a time series and a constant
     reference line are drawn as lines."""
     import numpy as np
-    from phocp import viz
+    from phocp.outputs import viz
     s, t = np.array([1.0, 3.0, 5.0]), np.linspace(0, 1, 200)
     fig = viz.overlay([("share", {"map": (s, [0.97, 0.86, -0.14]), "reference": (s, np.full(3, 0.5))}),
                        ("signal", {"motion": (t, np.sin(t))})], xlabel="speed [m/s]")

@@ -7,8 +7,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from .. import lie
-from ..drives import SpringDamper
+from ..maths import lie
+from ..model.drives import SpringDamper
 from .collocation import DirectCollocation, lagrange_basis
 from .handover import Coordinate, Handover
 from .problem import Custom, EffortSquared, FinalTime, FreeTime, PositiveWork, Smoothness, Statement
@@ -322,7 +322,7 @@ class Context:
         self.pos = {int(i): k for k, i in enumerate(self.xc)}
 
     # -- the NLP -------------------------------------------------------------------------
-    def jerk_form(self, L: Layout, T: float, terms=None):
+    def jerk_form(self, L, T: float, terms=None):
         """``Q`` with ``w.Q.w / 2`` the weighted jerk terms (Smoothness order 3) of ``terms``
         (default the objective's), or None: the derivative of each acceleration polynomial at
         the roots, ``(1/h) sum_r D'[r, j] u_kr``, weighted ``h B_j``, and the jump between

@@ -32,11 +32,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .. import inertia, lie
-from ..assemble import System, assemble
-from ..drives import DCMotor, Input, Velocity
-from ..joints import Fixed, MultiDof
-from ..model import Model
+from ..maths import inertia, lie
+from ..system.assemble import System, assemble
+from ..model.drives import DCMotor, Input, Velocity
+from ..model.joints import Fixed, MultiDof
+from ..model.tree import Model
 
 __all__ = ["Coordinate", "Handover", "hand_over", "JOINT_KEYS", "BODY_KEYS"]
 

@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from ..compile import build_library, cache_dir
+from ..system.compile import build_library, cache_dir
 
 __all__ = ["Block", "BlockNLP", "compiled", "block_derivatives", "differentiated", "CACHE"]
 

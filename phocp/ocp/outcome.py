@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..result import Result
+from ..results.result import Result
 from .solution import Solution, Verification, turn
 
 __all__ = ["outcome", "by_interval"]

@@ -61,7 +61,7 @@ import math
 
 import numpy as np
 
-from ..model import Model
+from ..model.tree import Model
 from .collocation import DirectCollocation
 
 __all__ = ["Problem", "ProblemError", "FreeTime", "Term", "PositiveWork", "EffortSquared",

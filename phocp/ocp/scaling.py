@@ -20,7 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..simulate import _limits_unwarned, simulate
+from ..simulation.simulate import _limits_unwarned, simulate
 from .problem import FinalTime, Smoothness
 
 __all__ = ["probe_scales"]
@@ -35,7 +35,6 @@ def probe_scales(ctx, T0: float, physical: ca.Function, ns: int) -> dict:
     typical angle, rate or acceleration (``a``, ``a w``, ``a w^2``) for their kind;
     controls by ``a w^2 / 2``; algebraic rows by the composite inertia's diagonal times
     their unknown's scale; the objective by its value on the probe, per slack pair."""
-    from ..simulate import simulate
     sys, w = ctx.sys, 2 * np.pi / T0
     controls = sorted(ctx.h.controls, key=lambda c: ctx.u_index(c))
     amp = {}

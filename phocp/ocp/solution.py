@@ -22,9 +22,9 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from .. import __version__
-from ..profiles import Profile
-from ..result import Result
-from ..simulate import _limits_unwarned, simulate
+from ..model.profiles import Profile
+from ..results.result import Result
+from ..simulation.simulate import _limits_unwarned, simulate
 from .collocation import lagrange_basis
 from .problem import Custom
 

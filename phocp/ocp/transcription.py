@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from ..assemble import System
+from ..system.assemble import System
 from .collocation import DirectCollocation
 from .context import Context
 from .handover import Coordinate, Handover, hand_over

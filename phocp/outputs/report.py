@@ -13,8 +13,8 @@ import sys
 import time
 from pathlib import Path
 
-from . import __version__
-from .result import _atomic, _jsonable
+from .. import __version__
+from ..results.result import _atomic, _jsonable
 
 __all__ = ["parse_args", "common_options", "add_animation_options", "animation_options",
            "write_summary", "save_motion", "finish", "Timer", "MOTION_KINDS", "MOTION_SAMPLES"]

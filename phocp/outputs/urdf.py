@@ -73,12 +73,12 @@ from xml.parsers.expat import ErrorString
 
 import numpy as np
 
-from . import aero
-from . import inertia as _inertia
-from . import lie
-from .drives import Drive
-from .joints import Fixed, MultiDof, Prismatic, Revolute, Screw
-from .model import Model, ModelError
+from .. import aero
+from ..maths import inertia as _inertia
+from ..maths import lie
+from ..model.drives import Drive
+from ..model.joints import Fixed, MultiDof, Prismatic, Revolute, Screw
+from ..model.tree import Model, ModelError
 
 __all__ = ["from_urdf", "to_urdf", "to_string", "JointLimits", "apply_limits"]
 

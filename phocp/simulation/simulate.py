@@ -1,6 +1,6 @@
 """System -> Result: integrate the dynamics and record the outputs on a time grid.
 
-Two integrators, one set of equations (the two passes of :mod:`phocp.assemble`):
+Two integrators, one set of equations (the two passes of :mod:`phocp.system.assemble`):
 
 - ``"idas"``: the implicit index-1 DAE itself (x, z, ode, alg), BDF. The accelerations z
   are left out of its error test (they follow from x); with them in, IDAS fails on the
@@ -31,7 +31,7 @@ the run. The integrators (and the compiled functions) are kept in the :class:`Sy
 the next run of the same model with the same settings builds nothing; the outputs are
 computed when the result is first read.
 
-``compile="auto"`` (the default) runs C compiled from the model (:mod:`phocp.compile`)
+``compile="auto"`` (the default) runs C compiled from the model (:mod:`phocp.system.compile`)
 when a C compiler is found and either every library the run needs is already in the disk
 cache, or this System's runs have already spent in CasADi's virtual machine as long as
 compiling the missing ones is expected to take (:func:`phocp.compile.compile_seconds`; a
@@ -51,11 +51,11 @@ from contextlib import contextmanager
 import casadi as ca
 import numpy as np
 
-from . import __version__
-from .assemble import System, assemble
-from .compile import _note, compile_seconds, compiled, compiler, evaluate, library_path
-from .model import Model
-from .result import Result, _crossing_text
+from .. import __version__
+from ..system.assemble import System, assemble
+from ..system.compile import _note, compile_seconds, compiled, compiler, evaluate, library_path
+from ..model.tree import Model
+from ..results.result import Result, _crossing_text
 
 __all__ = ["simulate", "SimulationError", "SimulationInterrupted", "LimitWarning"]
 
@@ -261,7 +261,7 @@ def simulate(system, t_final: float, dt: float = 0.01, rtol: float = 1e-8, atol:
     ``system.x_names`` (default ``system.x0``: joints at 0, the parent at its pose).
     ``inputs``: ``{joint: fn(t)}`` (a list of functions for a multi-DOF joint), the signals
     of :class:`phocp.Input` drives. ``compile``: integrate and sample with C compiled from
-    the model's functions (:mod:`phocp.compile`; cached on disk, so only the first run of a
+    the model's functions (:mod:`phocp.system.compile`; cached on disk, so only the first run of a
     model pays for the compiler): True, False, or "auto" (the module docstring says when).
 
     The result's ``meta`` records the settings the run used, ``meta["steps"]``, the

@@ -1,5 +1,5 @@
 // phocp's browser view of a result: the scene description and motion written by
-// phocp/viewer.py (the JSON in #phocp-data), drawn with three.js (the global THREE that
+// phocp/outputs/viewer.py (the JSON in #phocp-data), drawn with three.js (the global THREE that
 // three.min.js defines). The world is z-up, as in phocp. The URL hash "#t=0.25" shows
 // t = 0.25 s, paused (it sets the other controls too: see fromHash); <html data-status> is
 // "ready" once the scene is drawn (the page's first script turns it to "error: ..." on any

@@ -157,7 +157,7 @@ _MESHES = _unit_meshes()
 def _fallback(G) -> list:
     """The solid drawn for a raw-matrix inertia: the box with its mass and principal moments
     (a plate when thin), or a point when it has no rotational inertia."""
-    from . import inertia
+    from ..maths import inertia
     m, J = inertia.mass(G), inertia.rotational(G)
     ev, Q = np.linalg.eigh(0.5 * (J + J.T))
     Q[:, 2] *= np.sign(np.linalg.det(Q))
@@ -174,7 +174,7 @@ def _drawing(meta: dict) -> dict:
     """Per body with mass: its solids (from the saved model description, or the
     inertia-equivalent box for results saved without shapes), and for a leaf its tip in the
     body frame (the end of its longest solid axis farthest from its joint), else None."""
-    from . import inertia
+    from ..maths import inertia
     bodies = (meta.get("model_description") or {}).get("bodies", [])
     parents = {b["parent"] for b in bodies}
     out = {}

@@ -38,12 +38,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import aero as _aero
-from . import inertia as _inertia
-from . import lie
+from .. import aero as _aero
+from ..maths import inertia as _inertia
+from ..maths import lie
 from .compile import compiled, evaluate
-from .drives import Drive, Input, SpringDamper
-from .model import Model, ModelError
+from ..model.drives import Drive, Input, SpringDamper
+from ..model.tree import Model, ModelError
 
 __all__ = ["assemble", "System", "Link"]
 

@@ -1,10 +1,10 @@
 """An interactive 3D view of a result in the browser: one self-contained HTML file.
 
-The page draws each body as its solids (as :mod:`phocp.viz` does in the GIF), the world axes
+The page draws each body as its solids (as :mod:`phocp.outputs.viz` does in the GIF), the world axes
 and a ground grid, the wing tips' trails and, when the result holds them, arrows for the joint
 wrenches (``wrench/<body>``) and the air's (``aero_wrench/<body>``); it has play/pause, a time
 slider, a speed choice and an orbit camera that can follow the parent. It is drawn with
-three.js, bundled into ``phocp/assets/three.min.js`` (see ``assets/README.md``) and written
+three.js, bundled into ``phocp/outputs/assets/three.min.js`` (see ``assets/README.md``) and written
 into the page with the motion, so the file opens offline and needs nothing but a browser.
 
 The motion is stored as integers, each frame as its difference from the one before:
@@ -209,7 +209,7 @@ def scene(result, max_frames: int = 1000, fps: float = 60.0, per_beat: int = 20)
 
 
 def _asset(name: str) -> str:
-    return resources.files("phocp").joinpath("assets", name).read_text(encoding="utf-8")
+    return resources.files("phocp.outputs").joinpath("assets", name).read_text(encoding="utf-8")
 
 
 def html_page(result, **kw) -> str:
@@ -233,7 +233,7 @@ def html_page(result, **kw) -> str:
 
 def write(result, path, **kw) -> Path:
     """Write the view of ``result`` to ``path`` (an ``.html`` file); returns the path."""
-    from .result import _atomic
+    from ..results.result import _atomic
     path = Path(path)
     page = html_page(result, **kw).encode("utf-8")
     path.parent.mkdir(parents=True, exist_ok=True)

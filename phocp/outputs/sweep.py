@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .result import _atomic, _jsonable, load_result
+from ..results.result import _atomic, _jsonable, load_result
 
 __all__ = ["sweep", "sweep_table", "SweepTable", "point_key", "local_cluster", "RESULT", "STATE", "PREVIOUS"]
 

@@ -101,7 +101,7 @@ class Result:
     def centre_of_mass(self, model=None) -> np.ndarray:
         """(N, 3) world centre of mass of the whole tree (masses and centres from ``model``,
         or from the model description saved with the result)."""
-        from . import inertia
+        from ..maths import inertia
         bodies = ([(b.name, np.asarray(b.inertia, float)) for b in model.bodies] if model is not None
                   else [(b["name"], np.asarray(b["inertia"], float))
                         for b in self.meta["model_description"]["bodies"]])
@@ -176,18 +176,18 @@ class Result:
 
     def plot(self, what: str = "overview", **kw):
         """A matplotlib figure of this result (see :func:`phocp.viz.plot_result`)."""
-        from .viz import plot_result
+        from ..outputs.viz import plot_result
         return plot_result(self, what, **kw)
 
     def plot_kinds(self) -> list[str]:
         """The kinds :meth:`plot` can draw from the data this result holds."""
-        from .viz import plot_kinds
+        from ..outputs.viz import plot_kinds
         return plot_kinds(self)
 
     def show(self, path=None, **kw):
         """An interactive 3D view of this result in the browser (see :func:`phocp.viewer.show`):
         shown inline in a notebook, else written to ``path`` (default ``view.html``)."""
-        from .viewer import show
+        from ..outputs.viewer import show
         return show(self, path, **kw)
 
     def summary(self) -> str:
@@ -222,7 +222,7 @@ class Result:
 
     def weight(self) -> float:
         """The whole model's weight (N), from the model description saved with the result."""
-        from . import inertia
+        from ..maths import inertia
         desc = self.meta.get("model_description", {})
         return float(desc.get("gravity") or 0.0) * sum(inertia.mass(np.asarray(b["inertia"], float))
                                                        for b in desc.get("bodies", ()))

@@ -227,7 +227,7 @@ def _urdf(name: str, out: str | None, known) -> int:
 
 def _animate(args: argparse.Namespace) -> int:
     from . import viz
-    from .result import load_result
+    from ..results.result import load_result
     viz.use_backend(False)
     out = Path(args.out) if args.out else Path(args.result_dir) / "animation.gif"
     try:
@@ -241,7 +241,7 @@ def _animate(args: argparse.Namespace) -> int:
 
 def _view(result_dir: str, out: str | None) -> int:
     from . import viewer
-    from .result import load_result
+    from ..results.result import load_result
     try:
         res = load_result(result_dir)
         path = viewer.write(res, Path(out) if out is not None else Path(result_dir) / "view.html")

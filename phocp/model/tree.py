@@ -13,9 +13,9 @@ from typing import Callable
 
 import numpy as np
 
-from . import aero as _aero
-from . import inertia as _inertia
-from . import lie
+from .. import aero as _aero
+from ..maths import inertia as _inertia
+from ..maths import lie
 from .drives import Drive
 from .joints import Fixed, Joint
 
@@ -119,7 +119,7 @@ class Model:
     def parent(self, name: str, inertia, pose=None, twist=None, shape=None) -> "Model":
         """The main body: ``pose`` is ``H_0_p(0)``, ``twist`` its initial body twist (default rest).
         ``shape`` (a :class:`~phocp.inertia.Solid` or a list) is only needed to draw a body whose
-        inertia is a raw matrix: one built by :mod:`phocp.inertia` carries its own."""
+        inertia is a raw matrix: one built by :mod:`phocp.maths.inertia` carries its own."""
         if any(b.parent is None for b in self.bodies):
             self._problems.append(f"parent {name!r}: the model already has a parent "
                                   f"({self.root.name!r}); a tree has one")
@@ -409,8 +409,8 @@ class Model:
                            for b in self.bodies]}
 
     def to_urdf(self, path):
-        """Write the model as a URDF file at ``path`` (see :mod:`phocp.urdf`); returns the path."""
-        from .urdf import to_urdf
+        """Write the model as a URDF file at ``path`` (see :mod:`phocp.outputs.urdf`); returns the path."""
+        from ..outputs.urdf import to_urdf
         return to_urdf(self, path)
 
     def __repr__(self):

@@ -60,8 +60,8 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import cumulative_simpson
 
-from . import inertia as _inertia
-from .assemble import _STAND
+from ..maths import inertia as _inertia
+from ..system.assemble import _STAND
 
 __all__ = ["MomentumSplit", "MotionSplit", "momentum_split", "motion_split", "world_wrenches", "air_work", "integral"]
 

@@ -1,0 +1,98 @@
+"""A surface's geometry: a flat plate fixed in a body, cut into strips along its span."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+def _axis(spec, what: str):
+    """A unit 3-vector from ``"x"``, ``"-y"``, ... or three numbers; or an error message."""
+    if isinstance(spec, str):
+        name = spec.strip().lower()
+        sign = -1.0 if name.startswith("-") else 1.0
+        name = name.lstrip("+-")
+        if name not in _AXES:
+            return None, f"{what}: axis must be 'x', 'y', 'z' (optionally signed) or 3 numbers, got {spec!r}"
+        return sign * np.eye(3)[_AXES[name]], None
+    try:
+        v = np.asarray(spec, float).reshape(3)
+    except (TypeError, ValueError):
+        return None, f"{what}: axis must be 'x', 'y', 'z' (optionally signed) or 3 numbers, got {spec!r}"
+    n = np.linalg.norm(v)
+    if not np.isfinite(n) or n == 0:
+        return None, f"{what}: axis must be a non-zero finite vector, got {spec!r}"
+    return v / n, None
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A flat plate fixed in a body (body frame): strips from ``root`` (the middle of the
+    root chord) along ``span_axis`` over ``span`` (m), normal ``normal_axis``, chord
+    ``chord`` (m; or ``(root, tip)`` for a linear taper) along the axis perpendicular to
+    both. ``chord_axis`` points from the trailing to the leading edge (default: the
+    perpendicular's direction closest to a positive coordinate axis, e.g. +x for a wing with
+    span along y and normal along z); it places the quarter chord and signs the rotational
+    circulation. ``strips`` equal strips, each at its middle (the midpoint rule)."""
+    span: float
+    chord: float | tuple
+    span_axis: str | tuple = "y"
+    normal_axis: str | tuple = "z"
+    root: tuple = (0.0, 0.0, 0.0)
+    strips: int = 8
+    chord_axis: str | tuple | None = None
+
+    def frame(self):
+        """``(e_s, e_c, e_n)`` unit vectors and the problems found."""
+        problems = []
+        e_s, p1 = _axis(self.span_axis, "span_axis")
+        e_n, p2 = _axis(self.normal_axis, "normal_axis")
+        problems += [p for p in (p1, p2) if p]
+        if problems:
+            return None, problems
+        if abs(e_s @ e_n) > 1e-9:
+            return None, [f"span_axis and normal_axis must be perpendicular, got {self.span_axis!r} "
+                          f"and {self.normal_axis!r}"]
+        if self.chord_axis is None:
+            e_c = np.cross(e_s, e_n)
+            e_c = e_c * np.sign(e_c[np.argmax(np.abs(e_c))])
+        else:
+            e_c, p = _axis(self.chord_axis, "chord_axis")
+            if p:
+                return None, [p]
+            if abs(e_c @ e_s) > 1e-9 or abs(e_c @ e_n) > 1e-9:
+                return None, ["chord_axis must be perpendicular to span_axis and normal_axis"]
+        return (e_s, e_c, e_n), []
+
+    def chords(self) -> np.ndarray:
+        """The chord at every strip's middle."""
+        c = np.atleast_1d(np.asarray(self.chord, float))
+        s = (np.arange(self.strips) + 0.5) / self.strips
+        return np.full(self.strips, c[0]) if c.size == 1 else c[0] + (c[1] - c[0]) * s
+
+    def points(self, at: float = 0.25) -> np.ndarray:
+        """(3, strips) the points ``at`` of the chord behind the leading edge (0.25: quarter
+        chord, 0.5: mid-chord) at every strip's middle, body frame."""
+        (e_s, e_c, _), _ = self.frame()
+        s = (np.arange(self.strips) + 0.5) * self.span / self.strips
+        return (np.asarray(self.root, float)[:, None] + np.outer(e_s, s)
+                + np.outer(e_c, (0.5 - at) * self.chords()))
+
+    @property
+    def area(self) -> float:
+        return float(self.chords().sum() * self.span / self.strips)
+
+    def problems(self) -> list[str]:
+        out = []
+        if not (isinstance(self.strips, (int, np.integer)) and self.strips >= 1):
+            out.append(f"strips must be a positive integer, got {self.strips!r}")
+        if not (np.isfinite(self.span) and self.span > 0):
+            out.append(f"span must be a positive length (m), got {self.span!r}")
+        c = np.atleast_1d(np.asarray(self.chord, float))
+        if c.size not in (1, 2) or not np.all(np.isfinite(c)) or np.any(c <= 0):
+            out.append(f"chord must be a positive length or (root, tip), got {self.chord!r}")
+        if np.shape(self.root) != (3,) or not np.all(np.isfinite(np.asarray(self.root, float))):
+            out.append(f"root must be 3 finite numbers (body frame), got {self.root!r}")
+        return out + self.frame()[1]
