@@ -75,7 +75,8 @@ def test_a_wheel_carries_the_problems_and_an_editable_install_does_not_map_them(
             cmd.ensure_finalized()
             modules = {(pkg, mod) for pkg, mod, _ in cmd.find_all_modules()}
             assert (("phocp.problems", "bat_turn") in modules) is not editable
-            assert ("phocp", "cli") in modules and ("phocp.ocp", "handover") in modules
+            tree = {(".".join(f.parent.relative_to(ROOT).parts), f.stem) for f in (ROOT / "phocp").rglob("*.py")}
+            assert tree <= modules, f"modules left out of the build (pyproject's packages): {sorted(tree - modules)}"
         assert dist.package_dir == {"": "."} and "phocp.problems" not in dist.packages
         # the 3D view's page, script and three.js (and its licence) go with the package
         shipped = {f for f in dist.package_data.get("phocp.outputs.assets", ()) if (ROOT / "phocp" / "outputs" / "assets" / f).is_file()}
