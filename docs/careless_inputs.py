@@ -16,6 +16,7 @@ import textwrap
 import warnings
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 
 import phocp as ph
@@ -35,15 +36,24 @@ def arm(drive=None, free=("rz",)) -> ph.Model:
     return m
 
 
-def wing(air=True, surfaces=1) -> ph.Model:
+def wing(air=True, surfaces=1, coefficients=None) -> ph.Model:
     """A flapping plate on a fixed base, with ``surfaces`` copies of one surface."""
     m = arm(ph.Velocity(profiles.sine(0.4, 2.0, quantity="angle")), free=())
     if air:
         m.air(aero.Air())
     plate = aero.Surface(span=0.2, chord=0.05, span_axis="x", normal_axis="y", root=(0.0, 0, 0))
     for _ in range(surfaces):
-        m.aero("arm", plate, aero.Dickinson())
+        m.aero("arm", plate, coefficients or aero.Dickinson())
     return m
+
+
+def lift_at(coefficients, deg: float) -> float:
+    """The lift coefficient the port gives a plate held at ``deg`` (the air from ahead, below)."""
+    a, plate = np.radians(deg), aero.Surface(span=1.0, chord=1.0, strips=1)
+    air = aero.Air(density=2.0, wind=(-np.cos(a), 0.0, np.sin(a)), eps=0.0)
+    W = np.array(ca.evalf(aero.strip_wrench(air, aero.Part("b", plate, coefficients), 0.0, ca.DM.eye(3),
+                                            ca.DM.zeros(6))["wrench"])).ravel()
+    return float(W[3:] @ (np.sin(a), 0.0, np.cos(a)))
 
 
 def problem() -> ocp.Problem:
@@ -83,6 +93,14 @@ CASES = [
     ("ph.assemble(wing().air(aero.Air(density=-1.0)))", ("refused", ["air: density must be a finite number >= 0"])),
     ("ph.assemble(arm().aero('nobody', aero.Surface(0.2, 0.05), aero.Wang()).air(aero.Air()))",
      ("refused", ["aero: unknown body 'nobody'"])),
+    ("lift_at(aero.Coefficients(cl=lambda a: 0.5 + 0 * a, cd=lambda a: 0 * a), 5.0)",
+     ("right", lambda cl: abs(cl - 0.5) < 1e-12)),   # a user's curve reads the full angle
+    ("lift_at(aero.Coefficients(cl=lambda a: 2 * np.pi * (a + 0.05), cd=lambda a: 0 * a), 5.0)",
+     ("right", lambda cl: abs(cl - 2 * np.pi * (np.radians(5.0) + 0.05)) < 1e-12)),
+    ("ph.assemble(wing(coefficients=aero.Table(np.arange(-20.0, 21.0, 5.0), np.ones(9), np.ones(9))))",
+     ("refused", ["'arm'", "alpha_deg must run from -180 to 180"])),
+    ("ph.assemble(wing(coefficients=aero.Table(np.arange(-180.0, 181.0, 10.0), np.arange(37.0), np.ones(37))))",
+     ("refused", ["'arm'", "must close the circle"])),
     # simulation
     ("ph.simulate(arm(), -1.0)", ("refused", ["t_final"])),
     ("ph.simulate(arm(), 1.0, dt=0.0)", ("refused", ["dt"])),
@@ -111,6 +129,7 @@ CASES = [
 def run(code: str, tmp: Path):
     """``("value", v)``, ``("error", exception)`` or ``("warning", message)`` of one input."""
     scope = dict(ph=ph, np=np, aero=aero, inertia=inertia, ocp=ocp, profiles=profiles, arm=arm, wing=wing,
+                 lift_at=lift_at,
                  problem=problem, urdf=urdf, LINK=LINK, tmp=tmp)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

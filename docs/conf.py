@@ -4,7 +4,11 @@ import phocp
 project = "phocp"
 author = "phocp contributors"
 release = version = phocp.__version__
-extensions = ["sphinx.ext.autodoc", "sphinx.ext.napoleon"]
+extensions = ["sphinx.ext.autodoc", "sphinx.ext.napoleon",
+              "matplotlib.sphinxext.plot_directive"]   # docs/air.rst draws its figure at build time
+plot_html_show_source_link = False
+plot_html_show_formats = False
+plot_formats = [("png", 100)]
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
 autodoc_default_options = {"members": True, "show-inheritance": True}

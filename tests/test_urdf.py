@@ -627,6 +627,18 @@ def test_unwritable_air_warns_and_drops_only_it(tmp_path):
     assert m1.atmosphere == aero.Air(density=1.2, wind=(0.0, 0.0, 0.0), eps=2e-3)
 
 
+def test_an_airfoil_table_is_written_and_read_back(tmp_path):
+    """A surface with an airfoil table (cl, cd and cm over the circle) goes into the file with
+    every digit and comes back the same set: equal, and the same forces."""
+    grid = np.arange(-180.0, 180.1, 15.0)
+    a = np.radians(grid)
+    table = aero.Table(grid, 1.1 * np.sin(2 * a) + 0.2 * np.cos(a) ** 2,
+                       1.2 - np.cos(2 * a), -0.05 * np.sin(a))
+    m0 = flyer(coefficients_R=table)
+    m1 = ph.from_urdf(m0.to_urdf(tmp_path / "flyer.urdf"))
+    assert m1.surfaces[1].coefficients == table and type(m1.surfaces[1].coefficients) is aero.Table
+
+
 def test_bad_air_elements_reported_at_once(tmp_path):
     """A surface of an unknown coefficient set, one with a span that is no number and a
     second air are refused together, each naming the file and the surface's body."""

@@ -11,17 +11,23 @@ its span. Per strip k, at its quarter-chord point ``r_k`` (body frame):
 
 - the air's velocity relative to the strip, ``u = R^T w_air(t) - (v + omega x r_k)``, its
   spanwise part dropped, split into chordwise and normal components ``u_c``, ``u_n``;
+- the angle of attack ``a = atan2(u_n, -u_c)`` in (-pi, pi]: from the leading edge
+  (``Surface.chord_axis``) to the air coming at the strip, positive when the air comes from
+  the side opposite the ``normal_axis`` (:mod:`.coefficients` says it once, with the sets);
 - ``q^2 = u_c^2 + u_n^2 + eps^2`` (``eps``: :attr:`Air.eps`, the stated regularisation),
-  ``sin 2a = 2 u_c u_n / q^2``, ``cos 2a = (u_c^2 - u_n^2) / q^2``: the angle of attack a of
-  the chord line enters only through these rational forms, so the forces are smooth in the
-  state everywhere (no atan2, abs or sign; at zero relative speed they vanish smoothly);
-- lift ``1/2 rho c ds C_L(a) q (u_c e_n - u_n e_c)``, perpendicular to u in the chord-normal
-  plane, and drag ``1/2 rho c ds C_D(a) q (u_c e_c + u_n e_n)``, along u, both of magnitude
+  ``sin 2a = -2 u_c u_n / q^2``, ``cos 2a = (u_c^2 - u_n^2) / q^2``: the flat plate's sets
+  (180-degree periodic) read a only through these rational forms, so their forces are
+  smooth in the state everywhere (no atan2, abs or sign; at zero relative speed they vanish
+  smoothly); the sets of a real airfoil (:class:`Coefficients`, :class:`Table`) read the
+  full angle, ``atan2(u_n, eps^2/q - u_c)`` (smooth but across the air from straight behind);
+- lift ``1/2 rho c ds C_L(a) q (u_n e_c - u_c e_n)``, perpendicular to u in the chord-normal
+  plane and toward the normal's side at small positive a, and drag
+  ``1/2 rho c ds C_D(a) q (u_c e_c + u_n e_n)``, along u, both of magnitude
   ``1/2 rho c ds C q |u|``, applied at the quarter chord; their wrench about the body origin
-  ``(r_k x F, F)`` summed over the strips.
+  ``(r_k x F, F)`` summed over the strips, with the couple ``1/2 rho c^2 ds C_m q^2`` about
+  ``e_c x e_n`` where the set has a pitching moment.
 
-Written this way the forces do not depend on the signs chosen for the chord and normal
-axes. Lift does no work on the strip it acts on (it is perpendicular to u) and drag only
+Lift does no work on the strip it acts on (it is perpendicular to u) and drag only
 takes energy out, ``-1/2 rho c ds C_D q |u|^2 <= 0`` per strip in still air: the port is
 resistive. Its power ``T . W_air`` is booked as work, so ``Result.energy_balance`` closes
 with the air.
@@ -48,11 +54,13 @@ Options of :meth:`phocp.Model.aero`, each a switch:
   states (``lag:<body>.<k>``), starting at the quasi-steady value of the start state (a
   steady start; set them to 0 in ``simulate(x0=...)`` for an impulsive one).
 
-Coefficient sets, functions of (sin 2a, cos 2a): :class:`Dickinson` (revolving insect wing,
-Dickinson, Lehmann & Sane 1999, made odd and periodic in a by a least-squares fit),
-:class:`Wang` (2D flat plate, Wang, Birch & Dickinson 2004), :class:`ThinAirfoil` (attached
-flow with the finite-wing slope ``2 pi AR/(AR + 2)`` and a parabolic polar, blended smoothly
-into flat-plate normal force after stall) and :class:`Coefficients` (user functions of a).
+Coefficient sets of (sin 2a, cos 2a): :class:`Dickinson` (revolving insect wing, Dickinson,
+Lehmann & Sane 1999, made odd and periodic in a by a least-squares fit), :class:`Wang` (2D
+flat plate, Wang, Birch & Dickinson 2004), :class:`ThinAirfoil` (attached flow with the
+finite-wing slope ``2 pi AR/(AR + 2)`` and a parabolic polar, blended smoothly into
+flat-plate normal force after stall); of the full angle a: :class:`Coefficients` (user
+functions ``cl(a)``, ``cd(a)``, ``cm(a)``) and :class:`Table` (an airfoil's polar over the
+circle, interpolated by B-splines).
 
 The air is its own room: :mod:`.surface` holds the geometry alone (:class:`Surface`), the
 models handed to it are apart (:mod:`.coefficients`: the coefficient sets; :mod:`.atmosphere`:
@@ -61,9 +69,9 @@ the air the surfaces move in), and :mod:`.strips` is the port that puts them tog
 :func:`added_mass`).
 """
 from .atmosphere import Air, still_air_drag
-from .coefficients import Coefficients, Dickinson, ThinAirfoil, Wang
+from .coefficients import Angle, Coefficients, Dickinson, Table, ThinAirfoil, Wang
 from .strips import WAGNER, Part, added_mass, strip_wrench
 from .surface import Surface
 
-__all__ = ["Air", "Surface", "Coefficients", "Dickinson", "Wang", "ThinAirfoil", "Part",
+__all__ = ["Air", "Surface", "Angle", "Coefficients", "Table", "Dickinson", "Wang", "ThinAirfoil", "Part",
            "WAGNER", "strip_wrench", "added_mass", "still_air_drag"]

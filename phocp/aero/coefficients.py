@@ -1,27 +1,62 @@
-"""Coefficient sets: ``(C_L, C_D)`` of the angle of attack, handed to a surface (:mod:`phocp.aero`)."""
+"""Coefficient sets: ``(C_L, C_D)``, or ``(C_L, C_D, C_m)``, of the angle of attack, handed
+to a surface (:mod:`phocp.aero`).
+
+The angle of attack ``a`` of a strip is the full angle in (-pi, pi] from the surface's
+``chord_axis`` (its leading edge) to the air coming at it, positive when the air comes from
+the side opposite the ``normal_axis``: with ``u_c``, ``u_n`` the air's velocity relative to
+the strip along the chord axis and the normal, ``a = atan2(u_n, -u_c)``. Lift is
+perpendicular to the relative air and points to the normal axis's side at ``a = 0`` and small
+positive angles; drag is along the relative air; ``C_m`` is the pitching moment about the
+quarter chord, positive when it turns the leading edge toward the normal (raising ``a``).
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import casadi as ca
 import numpy as np
 
 
+class Angle(NamedTuple):
+    """A strip's angle of attack ``a`` in the forms a set reads: ``sin2`` and ``cos2``, of 2a
+    (rational in the velocities, smooth everywhere: the 180-degree periodic sets of a flat
+    plate read these), and ``full``, ``a`` itself in (-pi, pi] (an airfoil's own curves)."""
+    sin2: object
+    cos2: object
+    full: object
+
+    @classmethod
+    def of(cls, alpha) -> "Angle":
+        """The forms at numeric angles (rad), wrapped into (-pi, pi]."""
+        a = np.asarray(alpha, float)
+        return cls(np.sin(2 * a), np.cos(2 * a), np.pi - np.mod(np.pi - a, 2 * np.pi))
+
+
 class _Set:
-    """A coefficient set: ``(C_L, C_D)`` from ``(sin 2a, cos 2a)`` (CasADi or numpy)."""
+    """A coefficient set: ``(C_L, C_D)`` or ``(C_L, C_D, C_m)`` of an :class:`Angle`
+    (CasADi or numpy)."""
     label = "coefficients"
 
-    def __call__(self, s2, c2):
+    def __call__(self, angle: Angle):
         raise NotImplementedError
+
+    def _numeric(self, alpha) -> list[np.ndarray]:
+        """Every coefficient of the set at numeric angles of attack (rad)."""
+        full = Angle.of(alpha).full
+        x = ca.SX.sym("a")
+        f = ca.Function("coefficients", [x], [ca.SX(c) for c in self(Angle(ca.sin(2 * x), ca.cos(2 * x), x))])
+        return [np.array(v, float).reshape(full.shape) for v in f.map(max(full.size, 1))(full.reshape(1, -1))]
 
     def evaluate(self, alpha) -> tuple[np.ndarray, np.ndarray]:
         """``(C_L, C_D)`` at numeric angles of attack (rad), for plots and checks."""
-        a = np.asarray(alpha, float)
-        s, c = ca.SX.sym("s"), ca.SX.sym("c")
-        f = ca.Function("cl_cd", [s, c], list(self(s, c)))
-        cl, cd = f(ca.DM(np.sin(2 * a).reshape(1, -1)), ca.DM(np.cos(2 * a).reshape(1, -1)))
-        return np.array(cl, float).reshape(a.shape), np.array(cd, float).reshape(a.shape)
+        cl, cd, *_ = self._numeric(alpha)
+        return cl, cd
+
+    def moment(self, alpha) -> np.ndarray:
+        """``C_m`` about the quarter chord at numeric angles of attack (rad); zero for a set without one."""
+        out = self._numeric(alpha)
+        return out[2] if len(out) > 2 else np.zeros(np.shape(alpha))
 
     def problems(self) -> list[str]:
         return []
@@ -32,8 +67,8 @@ class Wang(_Set):
     """2D flat plate (Wang, Birch & Dickinson 2004): ``C_L = 1.2 sin 2a``, ``C_D = 1.4 - cos 2a``."""
     label = "Wang 2004"
 
-    def __call__(self, s2, c2):
-        return 1.2 * s2, 1.4 - c2
+    def __call__(self, angle: Angle):
+        return 1.2 * angle.sin2, 1.4 - angle.cos2
 
 
 def _dickinson_fit(degree: int = 6):
@@ -61,13 +96,13 @@ class Dickinson(_Set):
     g: tuple = field(default=_dickinson_fit()[0], repr=False)  # a fit: its last digits follow the
     h: tuple = field(default=_dickinson_fit()[1], repr=False)  # machine's BLAS, so not shown
 
-    def __call__(self, s2, c2):
+    def __call__(self, angle: Angle):
         def poly(coef):  # Horner's rule
             out = coef[-1]
             for k in coef[-2::-1]:
-                out = out * c2 + k
+                out = out * angle.cos2 + k
             return out
-        return s2 * poly(self.g), poly(self.h)
+        return angle.sin2 * poly(self.g), poly(self.h)
 
 
 @dataclass(frozen=True)
@@ -90,7 +125,8 @@ class ThinAirfoil(_Set):
         AR = self.aspect_ratio
         return 2 * np.pi if AR is None else 2 * np.pi * AR / (AR + 2)
 
-    def __call__(self, s2, c2):
+    def __call__(self, angle: Angle):
+        s2, c2 = angle.sin2, angle.cos2
         k = 0.5 * self.slope                                 # C_L attached = k s2
         induced = 0 if self.aspect_ratio is None else k * k / (np.pi * self.efficiency * self.aspect_ratio)
         # w in terms of c2 (sin^2 a = (1 - c2) / 2), as the logistic 1 / (1 + e^(-2x)) that
@@ -110,27 +146,94 @@ class ThinAirfoil(_Set):
 
 @dataclass(frozen=True)
 class Coefficients(_Set):
-    """User functions ``cl(a)``, ``cd(a)`` of the angle of attack a in (-pi/2, pi/2] (rad, a
-    CasADi symbol): the angle between the chord line and the relative air, positive when the
-    air meets the plate's lower side. For smooth forces ``cl`` should be odd with
-    ``cl(+-pi/2) = 0`` and ``cd`` even (a plate has no front or back)."""
+    """User functions ``cl(a)``, ``cd(a)`` and, optionally, ``cm(a)`` of the full angle of
+    attack a in (-pi, pi] (rad, a CasADi symbol; the convention of the module docstring). A
+    cambered airfoil's curve, not odd and not 180-degree periodic, is written as it is. For
+    forces smooth when the air comes from behind, the functions should be 2 pi periodic (equal
+    values and slopes at -pi and pi)."""
     cl: Callable = None
     cd: Callable = None
+    cm: Callable | None = None
     label: str = "user coefficients"
 
-    def __call__(self, s2, c2):
-        a = 0.5 * ca.atan2(s2, c2)
-        return self.cl(a), self.cd(a)
+    def __call__(self, angle: Angle):
+        a = angle.full
+        return (self.cl(a), self.cd(a)) + ((self.cm(a),) if self.cm is not None else ())
 
     def problems(self):
-        if not (callable(self.cl) and callable(self.cd)):
-            return ["Coefficients: cl and cd must be functions of the angle of attack (rad)"]
+        names = ("cl", "cd") + (("cm",) if self.cm is not None else ())
+        if not all(callable(getattr(self, k)) for k in names):
+            return [f"Coefficients: {', '.join(names)} must be functions of the angle of attack (rad)"]
         a = ca.SX.sym("a")
         try:
-            vals = ca.Function("c", [a], [ca.SX(self.cl(a)), ca.SX(self.cd(a))])(0.3)
+            vals = ca.Function("c", [a], [ca.SX(getattr(self, k)(a)) for k in names])(0.3)
         except Exception as exc:  # a function that cannot take a CasADi symbol
-            return [f"Coefficients: cl(a) and cd(a) must take a CasADi symbol and return one "
-                    f"number each ({exc})"]
-        if not all(np.isfinite(float(v)) for v in vals):
-            return ["Coefficients: cl or cd is not finite at a = 0.3 rad"]
-        return []
+            return [f"Coefficients: {', '.join(names)} must each take a CasADi symbol (the angle, rad) "
+                    f"and return one number ({exc})"]
+        vals = vals if isinstance(vals, tuple) else (vals,)
+        bad = [k for k, v in zip(names, vals) if ca.DM(v).numel() != 1 or not np.isfinite(float(v))]
+        return [f"Coefficients: {k} is not one finite number at a = 0.3 rad" for k in bad]
+
+
+@dataclass(frozen=True)
+class Table(_Set):
+    """An airfoil's polar as a table: ``cl``, ``cd`` and, optionally, ``cm`` at the full angles
+    of attack ``alpha_deg`` (degrees, increasing from -180 to 180, the same values at both
+    ends: the circle closed), interpolated by cubic B-splines (CasADi's ``bspline``
+    interpolant: twice differentiable, so IPOPT and the integrators see smooth forces). The
+    table is continued periodically by three samples beyond either end before the spline is
+    fitted, so its slope runs on across +-180 deg. A polar measured over a few degrees is
+    extended to the circle by the user (a flat plate's ``C_N = 1.98 sin a`` past the stall,
+    say) before it is handed here: phocp does not guess the air beyond the data."""
+    alpha_deg: tuple
+    cl: tuple
+    cd: tuple
+    cm: tuple | None = None
+    label = "airfoil table"
+    _PAD = 3
+
+    def __post_init__(self):
+        for k in ("alpha_deg", "cl", "cd", "cm"):   # numbers, hashable: a set is compared and written
+            v = getattr(self, k)
+            if v is not None and not isinstance(v, str):
+                try:
+                    object.__setattr__(self, k, tuple(float(x) for x in np.asarray(v, float).ravel()))
+                except (TypeError, ValueError):
+                    pass                            # left as given: problems() names it
+
+    def _columns(self) -> dict:
+        return {k: getattr(self, k) for k in ("cl", "cd", "cm") if getattr(self, k) is not None}
+
+    def _splines(self) -> list:
+        a, p = np.asarray(self.alpha_deg, float), self._PAD
+        grid = np.concatenate([a[-1 - p:-1] - 360, a, a[1:1 + p] + 360])   # -180 and 180: one angle
+        return [ca.interpolant(f"{k}_table", "bspline", [grid.tolist()],
+                               np.concatenate([v[-1 - p:-1], v, v[1:1 + p]]).tolist())
+                for k, v in ((k, np.asarray(v, float)) for k, v in self._columns().items())]
+
+    def __call__(self, angle: Angle):
+        deg = angle.full * (180 / np.pi)
+        return tuple(f(deg) for f in self._splines())
+
+    def problems(self):
+        try:
+            a = np.asarray(self.alpha_deg, float).ravel()
+        except (TypeError, ValueError):
+            return [f"Table: alpha_deg must be numbers (deg), got {self.alpha_deg!r}"]
+        if a.size < 2 * self._PAD + 2 or not np.all(np.isfinite(a)) or np.any(np.diff(a) <= 0):
+            return [f"Table: alpha_deg must be at least {2 * self._PAD + 2} finite angles (deg), "
+                    f"strictly increasing; got {self.alpha_deg!r}"]
+        out = [] if (a[0], a[-1]) == (-180, 180) else [
+            f"Table: alpha_deg must run from -180 to 180 deg (a strip meets the air at any angle), "
+            f"got {a[0]:g} to {a[-1]:g}"]
+        for k, v in self._columns().items():
+            try:
+                v = np.asarray(v, float).ravel()
+            except (TypeError, ValueError):
+                v = np.array([np.nan])
+            if v.size != a.size or not np.all(np.isfinite(v)):
+                out.append(f"Table: {k} must be {a.size} finite numbers, one per angle in alpha_deg")
+            elif abs(v[0] - v[-1]) > 1e-12 * max(1.0, abs(v[0])):
+                out.append(f"Table: {k} at -180 deg is {v[0]:g} and at 180 deg {v[-1]:g}: the table "
+                           f"must close the circle (one angle, one value)")
+        return out

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from .atmosphere import Air
-from .coefficients import _Set
+from .coefficients import Angle, _Set
 from .surface import Surface
 
 WAGNER = ((0.165, 0.0455), (0.335, 0.3))   # R. T. Jones' (A_i, b_i) of Wagner's function
@@ -79,7 +79,11 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     uc2, un2 = u_c * u_c, u_n * u_n
     q2 = uc2 + un2 + float(air.eps) ** 2
     q, inv = ca.sqrt(q2), 1 / q2
-    cl, cd = part.coefficients(2 * u_c * u_n * inv, (uc2 - un2) * inv)
+    # a = atan2(u_n, -u_c); the shift eps^2/q keeps its derivative finite at rest and moves
+    # a by a relative (eps/|u|)^2, like q (no shift when eps = 0)
+    eps2 = float(air.eps) ** 2
+    angle = Angle(-2 * u_c * u_n * inv, (uc2 - un2) * inv, ca.atan2(u_n, (eps2 / q if eps2 else 0) - u_c))
+    cl, cd, *cm = part.coefficients(angle)
     circulation = 0.5 * cl * q * ca.DM(chord)                # Gamma_qs per strip (m^2/s)
     out = {"circulation": circulation, "lag_rate": None}
     if part.unsteady:
@@ -90,18 +94,21 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
             gamma = gamma + A * y[:, i]
             rates.append((2 * q / ca.DM(chord)) * b * (circulation - y[:, i]))
         out["lag_rate"] = ca.vertcat(*rates)
-        lift = rho * ds * gamma                              # times (u_c e_n - u_n e_c)
+        lift = rho * ds * gamma                              # times (u_n e_c - u_c e_n)
     else:
         lift = cl * q * ca.DM(0.5 * rho * ds * chord)
     drag = cd * q * ca.DM(0.5 * rho * ds * chord)           # times (u_c e_c + u_n e_n)
-    normal = lift * u_c + drag * u_n
-    along = drag * u_c - lift * u_n
+    normal = drag * u_n - lift * u_c
+    along = drag * u_c + lift * u_n
     if part.rotational:
         omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
         normal = normal - ca.DM(0.5 * np.pi * rho * ds * chord ** 2) * u_c * omega_s
     F0 = ca.DM(e_n) * ca.sum1(normal) + ca.DM(e_c) * ca.sum1(along)
     F1 = ca.DM(e_n) * ca.dot(S, normal) + ca.DM(e_c) * ca.dot(S, along)
-    out["wrench"] = ca.vertcat(ca.cross(ca.DM(P0), F0) + ca.cross(ca.DM(P1), F1), F0)
+    M = ca.cross(ca.DM(P0), F0) + ca.cross(ca.DM(P1), F1)
+    if cm:   # a couple per strip, about the span: turning the leading edge toward the normal
+        M = M + ca.DM(np.cross(e_c, e_n)) * ca.dot(ca.DM(0.5 * rho * ds * chord ** 2), cm[0] * q2)
+    out["wrench"] = ca.vertcat(M, F0)
     return out
 
 

@@ -55,8 +55,9 @@ Pinocchio, yourdfpy and MuJoCo skip: ``<phocp:air density= wind= eps=/>`` and pe
 ``<phocp:surface body= added_mass= rotational= unsteady= span= chord= ...>`` (every field
 of :class:`~phocp.aero.Surface`; its ``root`` in the link frame, moved with it) holding
 ``<phocp:coefficients type="ThinAirfoil" aspect_ratio= .../>``, a built-in set by class
-name with its fields. A file cannot hold Python functions: a surface with user
-:class:`~phocp.aero.Coefficients` (or any set but Wang, Dickinson, ThinAirfoil) is left
+name with its fields (an airfoil :class:`~phocp.aero.Table`: its angles and columns).
+A file cannot hold Python functions: a surface with user
+:class:`~phocp.aero.Coefficients` (or any set but Wang, Dickinson, ThinAirfoil, Table) is left
 out, and a wind that is a function of time (the air is written still), with one warning
 naming each. Numbers are written with every digit (``repr``), so reading the file back
 gives the same dynamics, with the air, to round-off.
@@ -575,7 +576,7 @@ def to_urdf(model: Model, path) -> Path:
 # air: phocp's extension elements (other URDF readers skip elements of other namespaces)
 # ---------------------------------------------------------------------------------------
 _NS = "urn:phocp:urdf"
-_SETS = {c.__name__: c for c in (aero.Wang, aero.Dickinson, aero.ThinAirfoil)}  # written by name
+_SETS = {c.__name__: c for c in (aero.Wang, aero.Dickinson, aero.ThinAirfoil, aero.Table)}  # by name
 _OPTIONS = ("added_mass", "rotational", "unsteady")
 _TEXT = ("span_axis", "normal_axis", "chord_axis")  # Surface fields that may be an axis's name
 
