@@ -200,7 +200,9 @@ def test_committed_results_are_current(name, tmp_path):
     fresh = json.loads((tmp_path / "summary.json").read_text())
     rtol = OPTIMUM_RTOL if _optimum(committed["metrics"]) else VALUE_RTOL
     _compare(fresh["metrics"], committed["metrics"], scales=_scales(committed), rtol=rtol)
-    assert fresh["parameters"] == committed["parameters"]
+    # parameters are inputs, but some are computed (a trim's incidence by root finding, a fit):
+    # their last digits follow the machine's libm and BLAS, so numbers are held to VALUE_RTOL
+    _compare(fresh["parameters"], committed["parameters"], "parameters", scales=_scales(committed))
     assert fresh["settings"] == committed["settings"]
     saved = sorted(p.relative_to(ROOT / "results" / name) for p in (ROOT / "results" / name).rglob("*.npz"))
     assert saved == sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.npz"))
