@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import aero, inertia, ocp, profiles
+from phocp import aero, inertia, ocp, profiles, stability
 
 HERE = Path(__file__).resolve().parent
 PAGE = HERE / "careless_inputs.rst"
@@ -114,6 +114,10 @@ CASES = [
     ("ocp.Problem(arm(), ['arm'], 1.0).minimize('effort').transcribe()", ("refused", ["unknown term 'effort'"])),
     ("ocp.Problem(arm(), ['nobody'], 1.0).minimize(ocp.EffortSquared()).transcribe()", ("refused", ["'nobody'"])),
     ("ocp.Problem(arm(), ['arm'], -1.0).minimize(ocp.EffortSquared()).transcribe()", ("refused", ["horizon"])),
+    # stability
+    ("stability.floquet(wing(), 0.3)", ("refused", ["not periodic with period 0.3 s"])),
+    ("stability.floquet(arm(), 0.5, x0=[0.3, 0.0])", ("refused", ["floquet: x0 has 2 entries"])),
+    ("stability.floquet(wing(), 0.5)", ("refused", ["arm has no free states"])),
     # URDF
     ("ph.from_urdf(urdf('<robot name=\"r\"><link name=\"a\"></robot>', tmp))", ("refused", ["robot.urdf", "line 1"])),
     ("ph.from_urdf(urdf('<robot name=\"r\">' + LINK.format('a') + '<joint name=\"j\" type=\"revolute\">"
@@ -129,7 +133,7 @@ CASES = [
 def run(code: str, tmp: Path):
     """``("value", v)``, ``("error", exception)`` or ``("warning", message)`` of one input."""
     scope = dict(ph=ph, np=np, aero=aero, inertia=inertia, ocp=ocp, profiles=profiles, arm=arm, wing=wing,
-                 lift_at=lift_at,
+                 lift_at=lift_at, stability=stability,
                  problem=problem, urdf=urdf, LINK=LINK, tmp=tmp)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -40,11 +40,10 @@ summary also gives the pitch drift (``pitch_drift_deg_per_beat``).
 """
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 
 import phocp as ph
-from phocp import aero, inertia, lie, ocp, profiles
+from phocp import aero, inertia, lie, ocp, profiles, stability
 from phocp.outputs import report, viz
 
 try:
@@ -118,19 +117,12 @@ def problem(model: ph.Model) -> ocp.Problem:
     return p
 
 
-def periodic(sol: ocp.Solution) -> dict:
-    """The optimal voltage repeated every wingbeat, as simulate's inputs."""
-    fns = sol.acceleration_inputs()
-    T = sol.horizon
-    return {j: [(lambda f: (lambda t: f(ca.fmod(t, T))))(f) for f in parts] for j, parts in fns.items()}
-
-
 def forward(sol: ocp.Solution, beats: int):
     """The trim flown forward for ``beats`` wingbeats from its own start."""
     from phocp.ocp.solution import _full_states
     x0 = _full_states(sol.transcription, sol.w)[0]
     return ph.simulate(sol.transcription.system, beats * sol.horizon, dt=sol.horizon / 40, x0=x0,
-                       inputs=periodic(sol), rtol=1e-9, atol=1e-11, segment=sol.horizon)
+                       inputs=stability.periodic_inputs(sol), rtol=1e-9, atol=1e-11, segment=sol.horizon)
 
 
 def headline(m: dict) -> str:

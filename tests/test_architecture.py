@@ -19,6 +19,7 @@ LAYERS = [
     ("simulation", ["simulation.simulate", "simulation"]),
     ("ocp", ["ocp.collocation", "ocp.problem", "ocp.handover", "ocp.signals", "ocp.context", "ocp.scaling",
              "ocp.nlp", "ocp.solution", "ocp.transcription", "ocp.refine", "ocp.outcome", "ocp"]),
+    ("stability", ["stability.floquet", "stability"]),
     ("outputs", ["outputs.viz", "outputs.viewer", "outputs.urdf", "outputs.report", "outputs.sweep",
                  "outputs.cli", "outputs"]),
 ]
