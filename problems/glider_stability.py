@@ -38,6 +38,11 @@ KICK = 0.2               # m/s faster than the trim, along the body's velocity
 HOLD = {"tail": lambda t: 0 * t}
 
 
+def build() -> ph.Model:
+    """The glider of ``problems/glider.py``."""
+    return glider.build("glider_stability")
+
+
 def phugoid(fp) -> object:
     """The phugoid: the slowest oscillatory mode that moves the surge most."""
     slow = [m for m in fp.modes if m.period_s and m.multiplier.imag > 0 and m.largest[0][0].endswith("[3]")]
@@ -89,7 +94,7 @@ def simulated_phugoid(sys, point: dict, t_final: float):
 def headline(m: dict) -> str:
     lo, hi = m["phugoid_period_ratio_range"]
     return (f"phugoid period {lo:.2f}-{hi:.2f} x Lanchester's pi sqrt(2) V/g over 7-16 m/s; the simulated "
-            f"glide's phugoid is the linearisation's to {abs(m['simulated_vs_linear_period'] - 1):.0e} in "
+            f"glide's phugoid is the linearisation's to {abs(m['simulated_over_linear_period'] - 1):.0e} in "
             f"period; unstable: {', '.join(sorted({n for r in m['modes'] for n in r['unstable_modes']})) or 'none'}")
 
 
@@ -98,13 +103,15 @@ def main(argv=None) -> dict:
     viz.use_backend(not args.no_show)
     speeds = SPEEDS[[1, 3]] if args.quick else SPEEDS
     with report.Timer() as timer:
-        sys = ph.assemble(glider.build())
+        sys = ph.assemble(build())
         points = glider.polar(sys, speeds)
         rows = [row(sys, p) for p in points]
         ten = glider.trim(sys, 10.0)
         linear = row(sys, ten)
         period, decay, res, du = simulated_phugoid(sys, ten, 16.0 if args.quick else 25.0)
         rate = linear["phugoid_rate_per_s"]
+        E = res.energy()["total"]
+        energy = np.abs(res.energy_balance()).max() / np.abs(E - E[0]).max()
     metrics = {
         "modes": rows,
         "phugoid_period_ratio_range": [min(r["phugoid_period_ratio"] for r in rows),
@@ -112,10 +119,10 @@ def main(argv=None) -> dict:
         "phugoid_damping_ratio_ratio_range": [min(r["phugoid_damping_ratio_ratio"] for r in rows),
                                               max(r["phugoid_damping_ratio_ratio"] for r in rows)],
         "simulated_phugoid_period_s": period, "linear_phugoid_period_s": linear["phugoid_period_s"],
-        "simulated_vs_linear_period": period / linear["phugoid_period_s"],
+        "simulated_over_linear_period": period / linear["phugoid_period_s"],
         "simulated_phugoid_rate_per_s": decay, "linear_phugoid_rate_per_s": rate,
-        "simulated_vs_linear_rate": decay / rate,
-        "wall_time_s": timer.s,
+        "simulated_over_linear_rate": decay / rate,
+        "energy_balance_max_rel": float(energy), "wall_time_s": timer.s,
     }
     report.write_summary(args, metrics,
                          {"glider": "problems/glider.py", "speeds_m_s": list(map(float, speeds)), "kick_m_s": KICK},

@@ -216,5 +216,5 @@ def test_the_gliders_phugoid_is_lanchesters_and_the_simulated_glides(tmp_path):
     m = glider_stability.main(["--quick", "--no-show", "--no-animation", "--no-view", "--out", str(tmp_path)])
     lo, hi = m["phugoid_period_ratio_range"]
     assert 1.0 < lo <= hi < 1.1
-    assert abs(m["simulated_vs_linear_period"] - 1) < 1e-3 and abs(m["simulated_vs_linear_rate"] - 1) < 1e-2
+    assert abs(m["simulated_over_linear_period"] - 1) < 1e-3 and abs(m["simulated_over_linear_rate"] - 1) < 1e-2
     assert all(r["short_period_damping_ratio"] > 0 for r in m["modes"])
