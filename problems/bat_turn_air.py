@@ -35,7 +35,11 @@ is what the same joint motion does in vacuum (``yaw_same_motion_vacuum_deg``, th
 optimum's accelerations re-simulated without air), since it depends on the shape alone; the
 figure shows the two yaw moments on the body over the wingbeat: the air's on every body,
 and the inertial one, minus the rate of the wings' angular momentum about the centre of
-mass.
+mass. The robot bat is the thesis's, not a real bat: its wing loading is about 190 N/m^2
+(the summary's ``flight.wing_loading_N_m2``), where bats fly at 5-40 N/m^2 (Norberg &
+Rayner 1987, Phil Trans R Soc B 316: unverified), so in air at 3 m/s its wings carry a few
+per cent of its weight (``flight.lift_over_weight``) and the turn is inertia's; a bat of
+real morphology is not among the problems yet.
 """
 from __future__ import annotations
 
@@ -44,6 +48,7 @@ import numpy as np
 import phocp as ph
 from phocp import aero, ocp, split
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 try:
     from . import _bat, bat_turn
@@ -149,6 +154,7 @@ def main(argv=None) -> dict:
         "vacuum_positive_work_J": m_vac["positive_work_J"], "vacuum_verify_max_abs": m_vac["verify_max_abs"],
         "by_speed": rows, "wall_time_s": timer.s,
     })
+    metrics["flight"] = flight_numbers(ver.result, wings=None)   # docs: phocp.results.flight
     report.write_summary(args, metrics,
                          {"bat": _bat.describe(), "controls": list(_bat.CONTROLS), "air_density": RHO,
                           "wind": "(-speed, 0, 0) m/s", "speeds_m_s": list(speeds),

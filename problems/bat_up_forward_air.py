@@ -50,6 +50,7 @@ import numpy as np
 import phocp as ph
 from phocp import aero, split
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 try:
     from . import bat_up_forward as buf
@@ -149,6 +150,7 @@ def main(argv=None) -> dict:
         "roll_yaw_max_rad": float(max(r["roll_yaw_max_rad"] for r in rows)),
         "speed_m_s": SPEED, "beats": beats, "runs": rows, "vacuum_runs": vacuum, "wall_time_s": timer.s,
     }
+    metrics["flight"] = flight_numbers(last[1], wings=None)   # docs: phocp.results.flight
     report.write_summary(args, metrics, {
         "model": "problems/bat_up_forward.py, correct inertias, amplitudes ramped over the first wingbeat",
         "air_density": RHO, "wind": f"({-SPEED}, 0, 0) m/s (flight at {SPEED} m/s)",

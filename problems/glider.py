@@ -46,6 +46,7 @@ import numpy as np
 import phocp as ph
 from phocp import aero, inertia, ocp
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 THESIS = "6.2 (air: future work)"
 G0, RHO = 9.80665, 1.225
@@ -201,6 +202,7 @@ def main(argv=None) -> dict:
         "energy_balance_max_rel": float(energy), "perturbed_speed_end_m_s": speed_end,
         "tucker_heine": TUCKER_HEINE, "wall_time_s": timer.s,
     }
+    metrics["flight"] = flight_numbers(res, wings=("wing_L", "wing_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics,
                          {"mass": MASS, "span": SPAN, "body": BODY, "wing": WING, "tail": TAIL,
                           "wing_area_m2": 2 * WING["span"] * WING["chord"], "aspect_ratio": AR,

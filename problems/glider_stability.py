@@ -26,6 +26,7 @@ import numpy as np
 import phocp as ph
 from phocp import stability
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 try:
     from . import glider
@@ -124,6 +125,7 @@ def main(argv=None) -> dict:
         "simulated_over_linear_rate": decay / rate,
         "energy_balance_max_rel": float(energy), "wall_time_s": timer.s,
     }
+    metrics["flight"] = flight_numbers(res, wings=("wing_L", "wing_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics,
                          {"glider": "problems/glider.py", "speeds_m_s": list(map(float, speeds)), "kick_m_s": KICK},
                          {"trim": "glider.trim: Newton on the longitudinal residuals (abstol 1e-13)",

@@ -18,8 +18,11 @@ collocation polynomials cannot follow; the penalty (a third of the objective) ke
 accelerations smooth. Direct collocation, Radau (stiffly accurate, for that 4 ms mode),
 N = 400, degree 3 (N = 100 with --quick); IPOPT from gull_roll's initial loop.
 
-Notes: holding the straight wings against their lift already costs effort (the sections
-carry the weight, about 1.9 N each): ``hold_effort`` is that of the start shape held for
+Notes: the roll is not asked to keep the weight carried (no mean-lift constraint): the body
+sits on a roll-only test bed with gravity compensated, so its lift need not balance its
+weight while it rolls, and the summary's ``flight.lift_over_weight`` says how much the air
+carries (about 0.7 of it over the 30-degree roll and back). Holding the straight wings
+against their lift already costs effort (the sections carry the weight, about 1.9 N each): ``hold_effort`` is that of the start shape held for
 the horizon, the baseline the turn adds to. The roll's split is exact on the single free
 rotation; its inertial part is what the same joint accelerations do in vacuum
 (``roll_same_motion_vacuum_deg``, re-simulated), since it depends on the shape alone.
@@ -31,6 +34,7 @@ import numpy as np
 import phocp as ph
 from phocp import ocp, split
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 try:
     from . import bat_turn_air, gull_roll, gull_wing_air
@@ -100,6 +104,7 @@ def main(argv=None) -> dict:
                                 solver=ocp.Ipopt(compiled=True))
     metrics.update(speed_m_s=SPEED, horizon_s=HORIZON, hold_effort=effort_squared(held),
                    vacuum_effort=effort_squared(vac.verify().result), wall_time_s=timer.s)
+    metrics["flight"] = flight_numbers(v.result, wings=("wing_L", "wing_R", "subwing_L", "subwing_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics,
                          {"model": "problems/gull_roll.py in gull_wing_air's air", "speed_m_s": SPEED,
                           "incidence_deg": float(np.degrees(gull_wing_air.incidence())),

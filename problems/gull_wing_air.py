@@ -41,6 +41,7 @@ from scipy.optimize import brentq
 import phocp as ph
 from phocp import aero, split
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 try:
     from . import gull_wing
@@ -157,6 +158,7 @@ def main(argv=None) -> dict:
         "speed_m_s": SPEED, "incidence_deg": float(np.degrees(incidence())), "t_final_s": t_final,
         "air": with_air, "vacuum": vacuum, "wall_time_s": timer.s,
     }
+    metrics["flight"] = flight_numbers(res, wings=("wing_L", "wing_R", "subwing_L", "subwing_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics, {
         "model": "problems/gull_wing.py without thrust", "air_density": RHO,
         "wind": f"({-SPEED}, 0, 0) m/s (flight at {SPEED} m/s along +x)",

@@ -14,9 +14,11 @@ parent flies free. Air at 1.225 kg/m^3, still. Strip theory (:mod:`phocp.aero`) 
 wings (8 strips each; thin airfoil, aspect ratio 10 for the pair, profile drag 0.02, span
 efficiency 0.9), flaps (2 strips), tails and rudders (3 and 2 strips; low-aspect-ratio
 plates, aspect ratio 1.2 and 0.8); body drag as an external wrench, drag area 0.0071 m^2
-(the 0.30 m wide body at C_D 0.1). Quasi-steady circulation: Robird's reduced frequency is
-about 0.1-0.15, where Wagner's lag would lower the lift by some 15-20 % (its
-``unsteady=True`` adds two states per strip and is left for a later study).
+(the 0.30 m wide body at C_D 0.1). Quasi-steady circulation, although this model's reduced
+frequency ``pi f c / U`` is about 0.44 (``flight.reduced_frequency`` in the summary: 4 Hz,
+the 0.2 m mean chord, 5.2 m/s), where Theodorsen's |C(k)| is about 0.6: quasi-steady lift
+is far too high there (``unsteady=True``, Wagner's lag, adds two states per strip and is
+left for a later study); the real Robird flies faster on a shorter chord, nearer k = 0.13.
 
 Optimal control: one wingbeat, T = 0.25 s (4 Hz), direct collocation (Legendre, degree 3,
 N = 12, then 40, then 80, each from the one before); control: the motor's voltage
@@ -30,9 +32,14 @@ electrical energy ``int V i dt`` plus a penalty on the voltage's rate of change
 (``Smoothness(order=3)``, 1e-5) that keeps the voltage smooth. Initial guess: the motor at a
 constant 17 V from a start at 8 m/s, 3 deg nose up, the rotor at the 4 Hz speed.
 
-Notes: the thesis's wings (1 m span each, 0.4 m^2) flapped +-31 deg at 4 Hz by its
-380-size motor take hundreds of watts, most of it lost in the motor's winding: the
-summary states it as it comes out. The collocation converges slowly in N here (the
+Notes: this is the thesis's Robird, not the real one. Its wings (1 m span each, 0.4 m^2;
+2.3 m tip to tip) are about twice the real Robird's span (about 1.1 m, Folkertsma et al.
+2017, IEEE RAM 24(3): unverified), so at 5 m/s and 4 Hz they flap at a tip Strouhal
+number of about 0.8 (cruising animals: 0.2-0.4) with three quarters of the strip-time past
+the stall, and its 380-size motor draws about 560 W (up to 36 V and 64 A, most of it lost
+in the winding) where real flapping robots of its mass fly on 20-50 W: the summary's
+``flight`` numbers (:mod:`phocp.results.flight`) state it as it comes out. A real-size
+Robird is not among the problems yet. The collocation converges slowly in N here (the
 re-simulated rotor speed is off by 4.7, 0.53 and 0.06 rad/s at N = 12, 40 and 80, of
 about 1600), the reason the chain ends at 80. ``altitude_change_per_beat_m`` is the mean change of the body's height per beat over
 the 10 forward beats; a trimmed flapping flier is rarely stable without feedback, so the
@@ -45,6 +52,7 @@ import numpy as np
 import phocp as ph
 from phocp import aero, inertia, lie, ocp, profiles, stability
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 try:
     from . import robird
@@ -169,6 +177,7 @@ def main(argv=None) -> dict:
         "mass_kg": mass, "continuation": steps, "wall_time_s": timer.s,
         "verify_max_rel_rotor_speed": float(ver.per_state["omega:motor"] / np.abs(r["motor/motor/speed"]).max()),
     })
+    metrics["flight"] = flight_numbers(res, wings=("wing_L", "wing_R", "flap_L", "flap_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics,
                          {"robird": "table 5.7 as in problems/robird.py", "frequency_hz": FREQUENCY,
                           "start": START, "air_density": RHO, "body_drag_area_m2": CD_BODY_AREA,

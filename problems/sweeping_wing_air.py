@@ -37,6 +37,7 @@ import numpy as np
 import phocp as ph
 from phocp import aero, split
 from phocp.outputs import report, viz
+from phocp.results.flight import flight_numbers
 
 try:
     from . import sweeping_wing as sw
@@ -123,6 +124,7 @@ def main(argv=None) -> dict:
         "wingbeats": int(len(sw.beat_ends(res)) - 1), "t_final_s": t_final,
         "air": with_air, "vacuum": vacuum, "symmetric_air": symmetric, "wall_time_s": timer.s,
     }
+    metrics["flight"] = flight_numbers(res, wings=("wing_L", "wing_R", "subwing_L", "subwing_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics, {
         "model": "problems/sweeping_wing.py (asymmetric sweep; control: symmetric)", "air_density": RHO,
         "wind": "still air", "surfaces": "wings and subwings 8 strips, tail and rudder 4 strips, zero incidence",

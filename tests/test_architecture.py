@@ -15,7 +15,7 @@ LAYERS = [
     ("aero", ["aero.surface", "aero.coefficients", "aero.atmosphere", "aero.strips", "aero"]),
     ("model", ["model.profiles", "model.joints", "model.drives", "model.tree", "model"]),
     ("system", ["system.compile", "system.assemble", "system"]),
-    ("results", ["results.result", "results.split", "results"]),
+    ("results", ["results.flight", "results.result", "results.split", "results"]),
     ("simulation", ["simulation.simulate", "simulation"]),
     ("ocp", ["ocp.collocation", "ocp.problem", "ocp.handover", "ocp.signals", "ocp.context", "ocp.scaling",
              "ocp.nlp", "ocp.solution", "ocp.transcription", "ocp.refine", "ocp.outcome", "ocp"]),

@@ -52,3 +52,15 @@ def test_the_first_example_and_the_twist_snippet_run_and_are_right(tmp_path, mon
     w_fd = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], axis=1)
     assert np.abs(scope["omega_world"][1:-1] - w_fd).max() < 1e-3 * max(np.abs(w_fd).max(), 1e-3)
     assert np.abs(w_fd).max() > 0.1 and np.abs(v_fd).max() > 0.01  # the wing moves and turns
+
+
+def test_the_flight_numbers_the_readme_quotes_are_the_committed_ones():
+    """The README's sentence on the thesis's robots as fliers quotes robird_flight's and the
+    robot bat's numbers as the committed summaries give them (rounded as written)."""
+    import json
+    robird = json.loads((ROOT / "results" / "robird_flight" / "summary.json").read_text())["metrics"]["flight"]
+    bat = json.loads((ROOT / "results" / "bat_turn_air" / "summary.json").read_text())["metrics"]["flight"]
+    text = " ".join(README.split())
+    assert f"tip Strouhal {robird['tip_strouhal']:.2f} with {100 * robird['stalled_fraction']:.0f} % of its" in text
+    assert f"draws {robird['electrical_power_W']:.0f} W" in text
+    assert f"wing loading is {bat['wing_loading_N_m2']:.0f} N/m^2" in text

@@ -37,9 +37,15 @@ class _Set:
     """A coefficient set: ``(C_L, C_D)`` or ``(C_L, C_D, C_m)`` of an :class:`Angle`
     (CasADi or numpy)."""
     label = "coefficients"
+    periodic_deg = 180   # a flat plate's set repeats every 180 deg; an airfoil's (full angle) every 360
 
     def __call__(self, angle: Angle):
         raise NotImplementedError
+
+    def static_stall_deg(self) -> float:
+        """The static stall angle: where C_L is largest over 0-90 deg (in steps of 0.05 deg)."""
+        deg = np.arange(0.05, 90.0 + 1e-9, 0.05)
+        return float(deg[np.argmax(self.evaluate(np.radians(deg))[0])])
 
     def _numeric(self, alpha) -> list[np.ndarray]:
         """Every coefficient of the set at numeric angles of attack (rad)."""
@@ -155,6 +161,7 @@ class Coefficients(_Set):
     cd: Callable = None
     cm: Callable | None = None
     label: str = "user coefficients"
+    periodic_deg = 360
 
     def __call__(self, angle: Angle):
         a = angle.full
@@ -190,6 +197,7 @@ class Table(_Set):
     cd: tuple
     cm: tuple | None = None
     label = "airfoil table"
+    periodic_deg = 360
     _PAD = 3
 
     def __post_init__(self):

@@ -23,7 +23,8 @@ class Part:
     added_mass: bool = False
     rotational: bool = False
     unsteady: bool = False
-    options = ("coefficients", "added_mass", "rotational", "unsteady")  # what is not the plate
+    # what is not the plate: the set (and what describe() reads off it) and the switches
+    options = ("coefficients", "static_stall_deg", "periodic_deg", "added_mass", "rotational", "unsteady")
 
     def problems(self) -> list[str]:
         what = f"aero surface on {self.body!r}"
@@ -41,6 +42,7 @@ class Part:
         return {"body": self.body, "span": s.span, "chord": s.chord, "span_axis": s.span_axis,
                 "normal_axis": s.normal_axis, "root": list(s.root), "strips": s.strips,
                 "chord_axis": s.chord_axis, "coefficients": type(self.coefficients).__name__,
+                "static_stall_deg": self.coefficients.static_stall_deg(), "periodic_deg": self.coefficients.periodic_deg,
                 "added_mass": self.added_mass, "rotational": self.rotational, "unsteady": self.unsteady}
 
 
@@ -49,7 +51,7 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     """The air's wrench on the body (body frame, about its origin) from ``part`` at time t,
     orientation ``R_0_c`` and body twist ``T_c = (omega, v)``; ``lag`` the (2 strips) lag
     states of the unsteady option. Returns ``{"wrench", "circulation" (quasi-steady, per
-    strip), "lag_rate" (or None)}``.
+    strip), "lag_rate" (or None), "angle" (the full angle of attack per strip, rad)}``.
 
     The quarter-chord points lie on a line, ``r_k = P_0 + s_k P_1`` (``s_k`` the strip's
     distance from the root; a linear taper moves the quarter chord linearly too). With
@@ -85,7 +87,7 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     angle = Angle(-2 * u_c * u_n * inv, (uc2 - un2) * inv, ca.atan2(u_n, (eps2 / q if eps2 else 0) - u_c))
     cl, cd, *cm = part.coefficients(angle)
     circulation = 0.5 * cl * q * ca.DM(chord)                # Gamma_qs per strip (m^2/s)
-    out = {"circulation": circulation, "lag_rate": None}
+    out = {"circulation": circulation, "lag_rate": None, "angle": angle.full}
     if part.unsteady:
         y = ca.reshape(lag, n, 2)                            # column i: lag state i of every strip
         gamma = (1 - sum(A for A, _ in WAGNER)) * circulation

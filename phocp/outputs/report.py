@@ -21,7 +21,7 @@ __all__ = ["parse_args", "common_options", "add_animation_options", "animation_o
 #: What ``results/NAME/result`` (and a map point's motion) keeps: the motion, and what every
 #: generic figure of :func:`phocp.viz.plot_result` reads (energies, work, what motors store,
 #: momenta, the air's world force and moment), and the motors' channels.
-MOTION_KINDS = ("pose", "q", "qdot", "effort", "kinetic", "potential", "work", "stored", "momentum",
+MOTION_KINDS = ("pose", "aero_angle", "q", "qdot", "effort", "kinetic", "potential", "work", "stored", "momentum",
                 "air_force", "air_moment", "motor")
 SAVED_KINDS = MOTION_KINDS
 MOTION_SAMPLES = 400

@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..results.flight import beat_period
+
 __all__ = ["use_backend", "show", "time_plots", "overlay", "save", "animate", "frame_times", "beat_period",
            "plot_result", "plot_kinds", "PLOT_NEEDS", "sweep_map"]
 
@@ -209,31 +211,6 @@ def _solid_geometry(H_0_b, s):
         unit = unit.copy()
         unit[..., [n, 2]] = unit[..., [2, n]]
     return [(f * half) @ H[:3, :3].T + H[:3, 3] for f in unit]
-
-
-def beat_period(result) -> float | None:
-    """The wingbeat period (s) of a result: the fundamental period of its joints' motion
-    (every coordinate detrended, weighted by its amplitude), or None when no joint moves. Read from the
-    motion, so it holds for prescribed, optimised and motor-driven wings alike."""
-    joints = [j for j in result.joints if not j.startswith("testbed.")]
-    t = np.asarray(result.t, float)
-    if not joints or len(t) < 4 or t[-1] <= t[0]:
-        return None
-    grid = np.linspace(t[0], t[-1], 2 * len(t))
-    power = 0.0
-    for j in joints:
-        q = np.asarray(result.q(j), float).reshape(len(t), -1)
-        for y in q.T:
-            y = np.interp(grid, t, y)
-            y = y - np.polyval(np.polyfit(grid, y, 1), grid)
-            if np.ptp(y) > 1e-9:
-                power = power + np.abs(np.fft.rfft(y)) ** 2
-    if np.ndim(power) == 0:
-        return None
-    # the fundamental: the lowest frequency with a strong line (a wing's harmonics can be
-    # stronger than its beat in some joint, never in the sum weighted by amplitude)
-    k = 1 + int(np.flatnonzero(power[1:] >= 0.25 * power[1:].max())[0])
-    return float((t[-1] - t[0]) / k)
 
 
 def frame_times(result, start: float | None = None, stop: float | None = None, per_beat: int = 24,

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .flight import flight_lines
+
 __all__ = ["Result", "load_result"]
 
 _FORMAT = "phocp-result-1"
@@ -200,7 +202,7 @@ class Result:
             peak = max(np.abs(self.kinetic()).max(), 1e-300)
             lines.append(f"  peak kinetic energy {peak:.4g} J, energy balance "
                          f"{np.abs(self.energy_balance()).max() / peak:.2g} of it")
-        lines += self._air_lines()
+        lines += self._air_lines() + flight_lines(self)
         lines += self._limit_lines()
         for joint, note in m.get("handover", {}).items():
             lines.append(f"  control {joint}: {note}")

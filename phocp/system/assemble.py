@@ -757,7 +757,7 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
     power (the air's power on the body plus the rate of the fluid's stored energy
     ``1/2 T_r M_a T_r``) and the lag states' start in ``air``."""
     R = H_0_c[0:3, 0:3]
-    W = ca.SX.zeros(6)
+    W, angles = ca.SX.zeros(6), []
     for k, part in enumerate(parts):
         lag = None
         if part.unsteady:
@@ -768,6 +768,7 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
             v.rates[label] = port["lag_rate"]
             air["lag"].append((label, ca.vertcat(port["circulation"], port["circulation"])))
         W += port["wrench"]
+        angles.append(port["angle"])
     total = W
     booked = ca.dot(T_c, W)
     if np.any(M_a):
@@ -782,6 +783,7 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
         booked = ca.dot(T_c, total) + ca.dot(T_r, Ma @ (Td_c - Td_air))
     air["outputs"][f"aero_wrench/{body}"] = total
     air["outputs"][f"aero_power/{body}"] = ca.dot(T_c, total)
+    air["outputs"][f"aero_angle/{body}"] = ca.vertcat(*angles)   # rad, the body's strips in order
     air["powers"][f"power_air/{body}"] = booked
     return W
 
