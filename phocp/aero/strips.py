@@ -37,12 +37,17 @@ class Part:
             out += [f"{what}: {p}" for p in self.coefficients.problems()]
         return out
 
+    def _stall(self) -> float | None:
+        """The set's static stall angle, where the set is a valid one (described before it is checked)."""
+        c = self.coefficients
+        return c.static_stall_deg() if isinstance(c, _Set) and not c.problems() else None
+
     def describe(self) -> dict:
         s = self.surface
         return {"body": self.body, "span": s.span, "chord": s.chord, "span_axis": s.span_axis,
                 "normal_axis": s.normal_axis, "root": list(s.root), "strips": s.strips,
                 "chord_axis": s.chord_axis, "coefficients": type(self.coefficients).__name__,
-                "static_stall_deg": self.coefficients.static_stall_deg(), "periodic_deg": self.coefficients.periodic_deg,
+                "static_stall_deg": self._stall(), "periodic_deg": getattr(self.coefficients, "periodic_deg", None),
                 "added_mass": self.added_mass, "rotational": self.rotational, "unsteady": self.unsteady}
 
 

@@ -85,7 +85,7 @@ def flight_numbers(result, wings=None) -> dict:
     parts = [(p, s) for p, s in every if wings is None or p["body"] in wings]
     # the strips' angles and each set's stall angle (a result saved before either was kept: none)
     has_angles = all(f"aero_angle/{b}" in result.data for b in known) and \
-        all("static_stall_deg" in p for p, _ in every)
+        all(p.get("static_stall_deg") is not None for p, _ in every)
     root = next(b["name"] for b in desc["bodies"] if b["parent"] is None)
     mass = sum(inertia.mass(np.asarray(b["inertia"], float)) for b in desc["bodies"])
     weight = result.weight()
