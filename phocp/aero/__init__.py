@@ -50,7 +50,12 @@ Options of :meth:`phocp.Model.aero`, each a switch:
   Wagner's indicial response in R. T. Jones' form
   ``Phi(s) = 1 - 0.165 e^(-0.0455 s) - 0.335 e^(-0.3 s)``, ``s = 2 U t / c``: two lag states
   per strip, ``dy_i/dt = (2 q / c) b_i (Gamma_qs - y_i)``, ``Gamma = 0.5 Gamma_qs + 0.165 y_1
-  + 0.335 y_2``; lift ``rho ds Gamma (u_c e_n - u_n e_c)``. The states are ordinary DAE
+  + 0.335 y_2``; lift ``rho ds Gamma (u_n e_c - u_c e_n)``. ``Gamma_qs`` is taken from the air
+  at the three-quarter chord (the angle and ``q`` of ``u_n + (c/2) omega_s``), so the pitch
+  rate's circulation lags with the rest, as in Theodorsen's circulatory lift, and the
+  ``rotational`` term is not added again; with ``added_mass`` (the non-circulatory part) a
+  pitching or plunging plate's lift is Theodorsen's within Jones' approximation of C(k)
+  (1.7 % and 1.1 deg for k 0.05-0.5, tested). The states are ordinary DAE
   states (``lag:<body>.<k>``), starting at the quasi-steady value of the start state (a
   steady start; set them to 0 in ``simulate(x0=...)`` for an impulsive one).
 

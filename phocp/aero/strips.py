@@ -83,15 +83,14 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
                 - S * ca.dot(ca.DM(np.cross(P1, e)), w))
 
     u_c, u_n = along_strips(e_c), along_strips(e_n)
-    uc2, un2 = u_c * u_c, u_n * u_n
-    q2 = uc2 + un2 + float(air.eps) ** 2
-    q, inv = ca.sqrt(q2), 1 / q2
-    # a = atan2(u_n, -u_c); the shift eps^2/q keeps its derivative finite at rest and moves
-    # a by a relative (eps/|u|)^2, like q (no shift when eps = 0)
     eps2 = float(air.eps) ** 2
-    angle = Angle(-2 * u_c * u_n * inv, (uc2 - un2) * inv, ca.atan2(u_n, (eps2 / q if eps2 else 0) - u_c))
+    omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
+    q, q2 = _angle(u_c, u_n, eps2)[1:]
+    # unsteady: the circulation follows the air at the three-quarter chord, the pitch rate's
+    # share in it (Theodorsen's circulatory lift), and all of it lags (Wagner)
+    angle, q_seen, _ = _angle(u_c, u_n + ca.DM(0.5 * chord) * omega_s if part.unsteady else u_n, eps2)
     cl, cd, *cm = part.coefficients(angle)
-    circulation = 0.5 * cl * q * ca.DM(chord)                # Gamma_qs per strip (m^2/s)
+    circulation = 0.5 * cl * q_seen * ca.DM(chord)           # Gamma_qs per strip (m^2/s)
     out = {"circulation": circulation, "lag_rate": None, "angle": angle.full}
     if part.unsteady:
         y = ca.reshape(lag, n, 2)                            # column i: lag state i of every strip
@@ -107,8 +106,7 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     drag = cd * q * ca.DM(0.5 * rho * ds * chord)           # times (u_c e_c + u_n e_n)
     normal = drag * u_n - lift * u_c
     along = drag * u_c + lift * u_n
-    if part.rotational:
-        omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
+    if part.rotational and not part.unsteady:   # unsteady: it is in the lagged circulation
         normal = normal - ca.DM(0.5 * np.pi * rho * ds * chord ** 2) * u_c * omega_s
     F0 = ca.DM(e_n) * ca.sum1(normal) + ca.DM(e_c) * ca.sum1(along)
     F1 = ca.DM(e_n) * ca.dot(S, normal) + ca.DM(e_c) * ca.dot(S, along)
@@ -117,6 +115,16 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
         M = M + ca.DM(np.cross(e_c, e_n)) * ca.dot(ca.DM(0.5 * rho * ds * chord ** 2), cm[0] * q2)
     out["wrench"] = ca.vertcat(M, F0)
     return out
+
+
+def _angle(u_c, u_n, eps2: float) -> tuple:
+    """``(Angle, q, q^2)`` of the relative air ``(u_c, u_n)``: ``a = atan2(u_n, -u_c)``; the
+    shift ``eps^2 / q`` keeps its derivative finite at rest and moves a by a relative
+    ``(eps / |u|)^2``, like q (no shift when eps = 0)."""
+    uc2, un2 = u_c * u_c, u_n * u_n
+    q2 = uc2 + un2 + eps2
+    q, inv = ca.sqrt(q2), 1 / q2
+    return Angle(-2 * u_c * u_n * inv, (uc2 - un2) * inv, ca.atan2(u_n, (eps2 / q if eps2 else 0) - u_c)), q, q2
 
 
 def added_mass(air: Air, part: Part) -> np.ndarray:
