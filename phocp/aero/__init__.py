@@ -7,7 +7,7 @@
            coefficients=aero.Dickinson())
 
 A :class:`Surface` is a flat plate fixed in a body, cut into ``strips`` equal strips along
-its span. Per strip k, at its quarter-chord point ``r_k`` (body frame):
+its span, each strip's chord turned by the surface's ``twist`` about the quarter-chord line. Per strip k, at its quarter-chord point ``r_k`` (body frame):
 
 - the air's velocity relative to the strip, ``u = R^T w_air(t) - (v + omega x r_k)``, its
   spanwise part dropped, split into chordwise and normal components ``u_c``, ``u_n``;

@@ -47,6 +47,7 @@ class Part:
         return {"body": self.body, "span": s.span, "chord": s.chord, "span_axis": s.span_axis,
                 "normal_axis": s.normal_axis, "root": list(s.root), "strips": s.strips,
                 "chord_axis": s.chord_axis, "coefficients": type(self.coefficients).__name__,
+                "twist": getattr(s.twist, "__name__", "fn(eta)") if callable(s.twist) else s.twist,
                 "static_stall_deg": self._stall(), "periodic_deg": getattr(self.coefficients, "periodic_deg", None),
                 "added_mass": self.added_mass, "rotational": self.rotational, "unsteady": self.unsteady}
 
@@ -58,31 +59,25 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     states of the unsteady option. Returns ``{"wrench", "circulation" (quasi-steady, per
     strip), "lag_rate" (or None), "angle" (the full angle of attack per strip, rad)}``.
 
-    The quarter-chord points lie on a line, ``r_k = P_0 + s_k P_1`` (``s_k`` the strip's
-    distance from the root; a linear taper moves the quarter chord linearly too). With
-    ``a = R^T w_air - v`` the air's velocity relative to the body origin, strip k's is
-    ``a - omega x r_k``, so its chordwise and normal parts are affine in ``s_k``:
-    ``u_c = e_c . a - omega . (P_0 x e_c) - s_k omega . (P_1 x e_c)`` (likewise ``u_n``).
-    Forces ``f_n e_n + f_c e_c`` at ``r_k`` sum to the wrench ``(P_0 x F_0 + P_1 x F_1, F_0)``
-    with ``F_j = e_n sum s_k^j f_n + e_c sum s_k^j f_c``: a strip costs a few dozen
-    operations, and the geometry is numbers."""
+    Strip k sits at its quarter-chord point ``r_k`` with its chord and normal directions
+    ``e_c,k``, ``e_n,k`` (the surface's, turned by the strip's twist; :meth:`Surface.points`,
+    :meth:`Surface.strip_axes`). With ``a = R^T w_air - v`` the air's velocity relative to the
+    body origin, strip k's is ``a - omega x r_k``: ``u_c = e_c,k . a - omega . (r_k x e_c,k)``
+    (likewise ``u_n``), and its forces ``f_n e_n,k + f_c e_c,k`` at ``r_k`` sum to the wrench
+    ``(sum r_k x F_k, sum F_k)``: the geometry is numbers, a strip a few dozen operations."""
     s = part.surface
-    (e_s, e_c, e_n), _ = s.frame()
+    (_, e_c, e_n), _ = s.frame()
     rho, n = float(air.density), s.strips
     chord, ds = s.chords(), s.span / s.strips
-    sk = (np.arange(n) + 0.5) * ds
-    c0, c1 = (chord[0], 0.0) if n == 1 else np.polyfit(sk, chord, 1)[::-1]
-    P0 = np.asarray(s.root, float) + 0.25 * c0 * e_c       # r_k = P0 + s_k P1
-    P1 = e_s + 0.25 * c1 * e_c
+    r = s.points(0.25).T                                     # (n, 3) quarter-chord points
+    E_c, E_n = s.strip_axes()
     w, v = T_c[0:3], T_c[3:6]
     a = R_0_c.T @ air.velocity(t) - v
-    S = ca.DM(sk)
 
-    def along_strips(e):          # the air's speed along e at every strip (n x 1)
-        return (ca.dot(ca.DM(e), a) - ca.dot(ca.DM(np.cross(P0, e)), w)
-                - S * ca.dot(ca.DM(np.cross(P1, e)), w))
+    def along_strips(E):          # the air's speed along each strip's direction (n x 1)
+        return ca.DM(E) @ a - ca.DM(np.cross(r, E)) @ w
 
-    u_c, u_n = along_strips(e_c), along_strips(e_n)
+    u_c, u_n = along_strips(E_c), along_strips(E_n)
     eps2 = float(air.eps) ** 2
     omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
     q, q2 = _angle(u_c, u_n, eps2)[1:]
@@ -108,12 +103,11 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     along = drag * u_c + lift * u_n
     if part.rotational and not part.unsteady:   # unsteady: it is in the lagged circulation
         normal = normal - ca.DM(0.5 * np.pi * rho * ds * chord ** 2) * u_c * omega_s
-    F0 = ca.DM(e_n) * ca.sum1(normal) + ca.DM(e_c) * ca.sum1(along)
-    F1 = ca.DM(e_n) * ca.dot(S, normal) + ca.DM(e_c) * ca.dot(S, along)
-    M = ca.cross(ca.DM(P0), F0) + ca.cross(ca.DM(P1), F1)
+    F = ca.DM(E_n.T) @ normal + ca.DM(E_c.T) @ along
+    M = ca.DM(np.cross(r, E_n).T) @ normal + ca.DM(np.cross(r, E_c).T) @ along
     if cm:   # a couple per strip, about the span: turning the leading edge toward the normal
         M = M + ca.DM(np.cross(e_c, e_n)) * ca.dot(ca.DM(0.5 * rho * ds * chord ** 2), cm[0] * q2)
-    out["wrench"] = ca.vertcat(M, F0)
+    out["wrench"] = ca.vertcat(M, F)
     return out
 
 
@@ -130,9 +124,9 @@ def _angle(u_c, u_n, eps2: float) -> tuple:
 def added_mass(air: Air, part: Part) -> np.ndarray:
     """The 6x6 added inertia of the surface (body frame, twists (omega, v)): per strip the
     mass ``pi/4 rho c^2 ds`` moving with the strip's mid-chord normal velocity
-    ``n . T``, ``n = (r x e_n, e_n)``: ``M_a = sum_k m_k n_k n_k^T``."""
+    ``n . T``, ``n = (r x e_n,k, e_n,k)``: ``M_a = sum_k m_k n_k n_k^T``."""
     s = part.surface
-    (_, _, e_n), _ = s.frame()
+    E_n = s.strip_axes()[1]
     m = 0.25 * np.pi * float(air.density) * s.chords() ** 2 * s.span / s.strips
-    N = np.vstack([np.cross(s.points(0.5).T, e_n).T, np.repeat(e_n[:, None], s.strips, 1)])
+    N = np.vstack([np.cross(s.points(0.5).T, E_n).T, E_n.T])
     return (N * m) @ N.T

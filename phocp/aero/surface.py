@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -35,7 +36,12 @@ class Surface:
     both. ``chord_axis`` points from the trailing to the leading edge (default: the
     perpendicular's direction closest to a positive coordinate axis, e.g. +x for a wing with
     span along y and normal along z); it places the quarter chord and signs the rotational
-    circulation. ``strips`` equal strips, each at its middle (the midpoint rule)."""
+    circulation. ``strips`` equal strips, each at its middle (the midpoint rule).
+
+    ``twist`` (rad): each strip's chord turned about the quarter-chord line, positive where it
+    raises the leading edge toward the normal (so a positive twist raises that strip's angle
+    of attack): a number (the whole plate), ``(root, tip)`` (linear along the span) or
+    ``fn(eta)`` of the strip's span fraction ``eta`` in (0, 1) (numbers in, a number out)."""
     span: float
     chord: float | tuple
     span_axis: str | tuple = "y"
@@ -43,6 +49,7 @@ class Surface:
     root: tuple = (0.0, 0.0, 0.0)
     strips: int = 8
     chord_axis: str | tuple | None = None
+    twist: float | tuple | Callable = 0.0
 
     def frame(self):
         """``(e_s, e_c, e_n)`` unit vectors and the problems found."""
@@ -72,13 +79,30 @@ class Surface:
         s = (np.arange(self.strips) + 0.5) / self.strips
         return np.full(self.strips, c[0]) if c.size == 1 else c[0] + (c[1] - c[0]) * s
 
+    def twists(self) -> np.ndarray:
+        """The twist of every strip (rad), at its middle."""
+        eta = (np.arange(self.strips) + 0.5) / self.strips
+        if callable(self.twist):
+            return np.array([float(self.twist(e)) for e in eta])
+        t = np.atleast_1d(np.asarray(self.twist, float))
+        return np.full(self.strips, t[0]) if t.size == 1 else t[0] + (t[1] - t[0]) * eta
+
+    def strip_axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(E_c, E_n)``, (strips, 3): every strip's chord (leading edge) and normal directions,
+        the surface's turned by its twist about ``e_c x e_n``."""
+        (_, e_c, e_n), _ = self.frame()
+        th = self.twists()[:, None]
+        return np.cos(th) * e_c + np.sin(th) * e_n, np.cos(th) * e_n - np.sin(th) * e_c
+
     def points(self, at: float = 0.25) -> np.ndarray:
         """(3, strips) the points ``at`` of the chord behind the leading edge (0.25: quarter
-        chord, 0.5: mid-chord) at every strip's middle, body frame."""
+        chord, 0.5: mid-chord) at every strip's middle, body frame: on the quarter-chord line,
+        which the twist turns the chord about."""
         (e_s, e_c, _), _ = self.frame()
         s = (np.arange(self.strips) + 0.5) * self.span / self.strips
-        return (np.asarray(self.root, float)[:, None] + np.outer(e_s, s)
-                + np.outer(e_c, (0.5 - at) * self.chords()))
+        c = self.chords()
+        return (np.asarray(self.root, float)[:, None] + np.outer(e_s, s) + np.outer(e_c, 0.25 * c)
+                + (self.strip_axes()[0] * ((0.25 - at) * c)[:, None]).T)
 
     @property
     def area(self) -> float:
@@ -95,4 +119,17 @@ class Surface:
             out.append(f"chord must be a positive length or (root, tip), got {self.chord!r}")
         if np.shape(self.root) != (3,) or not np.all(np.isfinite(np.asarray(self.root, float))):
             out.append(f"root must be 3 finite numbers (body frame), got {self.root!r}")
+        try:
+            size = None if callable(self.twist) else np.asarray(self.twist, float).size
+        except (TypeError, ValueError):
+            size = 0
+        if size not in (None, 1, 2):
+            out.append(f"twist must be an angle (rad), (root, tip) or fn(eta), got {self.twist!r}")
+        elif not out:
+            try:
+                ok, why = bool(np.all(np.isfinite(self.twists()))), "not finite"
+            except Exception as exc:   # a twist function that cannot take a number
+                ok, why = False, str(exc)
+            if not ok:
+                out.append(f"twist must give a finite angle (rad) at every strip, got {self.twist!r} ({why})")
         return out + self.frame()[1]

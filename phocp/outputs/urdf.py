@@ -666,6 +666,9 @@ def _write_air(robot: ET.Element, model: Model, shift: dict) -> list[str]:
             dropped.append(f"model.surfaces[{k}] on body {part.body!r} (its coefficients are "
                            f"{type(c).__name__}, not one of {sorted(_SETS)})")
             continue
+        if callable(part.surface.twist):
+            dropped.append(f"model.surfaces[{k}] on body {part.body!r} (its twist is a function)")
+            continue
         root = np.asarray(part.surface.root, float) + shift[part.body]
         el = ET.SubElement(robot, "phocp:surface", body=part.body,
                            **{o: str(getattr(part, o)).lower() for o in _OPTIONS},
