@@ -41,8 +41,11 @@ STALENESS = [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n
 # 133 and 101 against 112 iterations to the same optimum, and in robird_flight's
 # continuation 531 against 206 and 58 against 9 to an objective equal to 2e-13. An optimum
 # is compared by its objective and its solution (OPTIMUM_RTOL), its effort by the benchmarks.
+# Likewise ``verify_worst``, the (state, time) where a re-simulation is worst: an argmax over
+# errors near the verification's tolerance, which flips (qdot:wrist_L against qdot:testbed.rz
+# in bat_turn_air) when round-off moves the optimum in its last digits.
 WALL_TIME = re.compile(r"(sim_)?wall_time(_\w+)?_s|solve_times?_s|build_time_s|assemble_s|simulate_s"
-                       r"|(ipopt_)?iterations(_\w+)?")
+                       r"|(ipopt_)?iterations(_\w+)?|verify_worst")
 # Defects whose exact value is round-off or integration error (energy balance, drift, power
 # residual, mirror mismatch, re-simulation mismatch): a re-run must keep each within a
 # factor DEFECT_FACTOR of the committed size (so a 1e-15 stays about 1e-15, not merely
@@ -53,7 +56,6 @@ DEFECT = re.compile(r"diff|drift|balance|residual|continuity|mismatch|verify|err
 NOT_DEFECT = {"achieved_verified_deg", "constant_S_twist_error_max", "constant_S_angular_error_max",
               "constant_S_pose_drift_m", "mixed_effort_max_abs", "roll_angle_max_abs_rad",
               "thesis_drift_rel_at_157_s",
-              "verify_worst",               # (state, time) of the worst re-simulation error
               "pitch_drift_deg_per_beat",   # robird_flight's pitch drift in flight
               "com_drift_per_wingbeat_m",   # sweeping_wing_air: how far the air moves the robot
               "subwing_pz_vs_distance_corr"}  # fully_adaptive: a correlation
@@ -183,13 +185,14 @@ def _scene(page: Path) -> tuple[dict, str]:
     return json.loads(m.group(2).replace("<\\/", "</")), text[:m.start(2)] + text[m.end(2):]
 
 
-def _compare_views(fresh: Path, committed: Path):
+def _compare_views(fresh: Path, committed: Path, rtol=VALUE_RTOL):
     """The same page around the data; the same scene, its integer motion (7 per frame, as
     differences) and arrows (3) to one quantisation step (a value a round-off from a step's
-    half may round either way), every other number to VALUE_RTOL and ROUNDED."""
+    half may round either way), every other number to ``rtol`` (VALUE_RTOL, or OPTIMUM_RTOL
+    for an optimum's) and ROUNDED."""
     (new, new_page), (old, old_page) = _scene(fresh), _scene(committed)
     assert new_page == old_page, f"{committed}: the page around the scene differs (viewer.js, three.js)"
-    _compare(new, old, committed.name, floor=ROUNDED, steps={"motion": 7, "v": 3})
+    _compare(new, old, committed.name, floor=ROUNDED, steps={"motion": 7, "v": 3}, rtol=rtol)
 
 
 @pytest.mark.parametrize("name", STALENESS)
@@ -211,7 +214,7 @@ def test_committed_results_are_current(name, tmp_path):
     view = ROOT / "results" / name / "view.html"
     assert view.exists() == (tmp_path / "view.html").exists(), f"{name}: view.html written or not as committed"
     if view.exists():
-        _compare_views(tmp_path / "view.html", view)
+        _compare_views(tmp_path / "view.html", view, rtol)
 
 
 def test_the_staleness_check_covers_every_problem():

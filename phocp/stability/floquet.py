@@ -378,7 +378,9 @@ def _modes_of(A: np.ndarray, C: np.ndarray, names: list, period: float | None) -
     """The modes of ``A`` (a monodromy when ``period`` is given, else a rate matrix) on the
     basis C, largest first, each named by its largest state components."""
     values, vectors = np.linalg.eig(A)
-    order = np.argsort(-(np.abs(values) if period else values.real))
+    # largest first; a complex pair (equal in size to round-off) with its upper member first
+    size = np.round(np.abs(values) if period else values.real, 10)
+    order = np.lexsort((-values.imag, -size))
     out = []
     for k in order:
         mu, v = complex(values[k]), C @ vectors[:, k]
