@@ -75,8 +75,9 @@ the air the surfaces move in), and :mod:`.strips` is the port that puts them tog
 """
 from .atmosphere import Air, still_air_drag
 from .coefficients import Angle, Coefficients, Dickinson, Table, ThinAirfoil, Wang
+from .inflow import LiftingLine, induced_velocities
 from .strips import WAGNER, Part, added_mass, strip_wrench
 from .surface import Surface
 
-__all__ = ["Air", "Surface", "Angle", "Coefficients", "Table", "Dickinson", "Wang", "ThinAirfoil", "Part",
-           "WAGNER", "strip_wrench", "added_mass", "still_air_drag"]
+__all__ = ["Air", "Surface", "LiftingLine", "Angle", "Coefficients", "Table", "Dickinson", "Wang", "ThinAirfoil", "Part",
+           "WAGNER", "strip_wrench", "added_mass", "still_air_drag", "induced_velocities"]

@@ -9,6 +9,7 @@ import numpy as np
 
 from .atmosphere import Air
 from .coefficients import Angle, _Set
+from .inflow import LiftingLine
 from .surface import Surface
 
 WAGNER = ((0.165, 0.0455), (0.335, 0.3))   # R. T. Jones' (A_i, b_i) of Wagner's function
@@ -23,8 +24,10 @@ class Part:
     added_mass: bool = False
     rotational: bool = False
     unsteady: bool = False
+    inflow: LiftingLine | None = None
     # what is not the plate: the set (and what describe() reads off it) and the switches
-    options = ("coefficients", "static_stall_deg", "periodic_deg", "added_mass", "rotational", "unsteady")
+    options = ("coefficients", "static_stall_deg", "periodic_deg", "added_mass", "rotational", "unsteady",
+               "inflow")
 
     def problems(self) -> list[str]:
         what = f"aero surface on {self.body!r}"
@@ -35,6 +38,17 @@ class Part:
                        f"Wang(), ThinAirfoil(...), Coefficients(cl=, cd=)), got {self.coefficients!r}")
         else:
             out += [f"{what}: {p}" for p in self.coefficients.problems()]
+        if self.inflow is not None:
+            if not isinstance(self.inflow, LiftingLine):
+                out.append(f"{what}: inflow must be aero.LiftingLine() or None, got {self.inflow!r}")
+            else:
+                out += [f"{what}: {p}" for p in self.inflow.problems()]
+                if not self.unsteady:
+                    out.append(f"{what}: inflow=LiftingLine() needs unsteady=True (the wake's induced "
+                               f"velocity is read from the lagged circulation)")
+                if isinstance(self.surface, Surface) and self.surface.strips < 2:
+                    out.append(f"{what}: inflow=LiftingLine() needs at least 2 strips (a lifting line "
+                               f"varies along the span), got {self.surface.strips}")
         return out
 
     def _stall(self) -> float | None:
@@ -49,14 +63,16 @@ class Part:
                 "chord_axis": s.chord_axis, "coefficients": type(self.coefficients).__name__,
                 "twist": getattr(s.twist, "__name__", "fn(eta)") if callable(s.twist) else s.twist,
                 "static_stall_deg": self._stall(), "periodic_deg": getattr(self.coefficients, "periodic_deg", None),
-                "added_mass": self.added_mass, "rotational": self.rotational, "unsteady": self.unsteady}
+                "added_mass": self.added_mass, "rotational": self.rotational, "unsteady": self.unsteady,
+                "inflow": None if self.inflow is None else repr(self.inflow)}
 
 
 # -- the port --------------------------------------------------------------------------------
-def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
+def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None) -> dict:
     """The air's wrench on the body (body frame, about its origin) from ``part`` at time t,
     orientation ``R_0_c`` and body twist ``T_c = (omega, v)``; ``lag`` the (2 strips) lag
-    states of the unsteady option. Returns ``{"wrench", "circulation" (quasi-steady, per
+    states of the unsteady option; ``induced``: the lifting line's ``(w_quarter, w_three_quarter)``
+    (n x 3, body frame, :mod:`phocp.aero.inflow`), added to the air at the strips. Returns ``{"wrench", "circulation" (quasi-steady, per
     strip), "lag_rate" (or None), "angle" (the full angle of attack per strip, rad)}``.
 
     Strip k sits at its quarter-chord point ``r_k`` with its chord and normal directions
@@ -80,10 +96,15 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None) -> dict:
     u_c, u_n = along_strips(E_c), along_strips(E_n)
     eps2 = float(air.eps) ** 2
     omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
+    seen_c, seen_n = u_c, u_n
+    if induced is not None:   # the lifting line: its circulation at 3/4 chord, its force at 1/4
+        w_q, w_x = induced
+        seen_c, seen_n = u_c + ca.sum2(ca.DM(E_c) * w_x), u_n + ca.sum2(ca.DM(E_n) * w_x)
+        u_c, u_n = u_c + ca.sum2(ca.DM(E_c) * w_q), u_n + ca.sum2(ca.DM(E_n) * w_q)
     q, q2 = _angle(u_c, u_n, eps2)[1:]
     # unsteady: the circulation follows the air at the three-quarter chord, the pitch rate's
     # share in it (Theodorsen's circulatory lift), and all of it lags (Wagner)
-    angle, q_seen, _ = _angle(u_c, u_n + ca.DM(0.5 * chord) * omega_s if part.unsteady else u_n, eps2)
+    angle, q_seen, _ = _angle(seen_c, seen_n + ca.DM(0.5 * chord) * omega_s if part.unsteady else seen_n, eps2)
     cl, cd, *cm = part.coefficients(angle)
     circulation = 0.5 * cl * q_seen * ca.DM(chord)           # Gamma_qs per strip (m^2/s)
     out = {"circulation": circulation, "lag_rate": None, "angle": angle.full}

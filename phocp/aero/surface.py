@@ -32,7 +32,8 @@ def _axis(spec, what: str):
 class Surface:
     """A flat plate fixed in a body (body frame): strips from ``root`` (the middle of the
     root chord) along ``span_axis`` over ``span`` (m), normal ``normal_axis``, chord
-    ``chord`` (m; or ``(root, tip)`` for a linear taper) along the axis perpendicular to
+    ``chord`` (m; ``(root, tip)`` for a linear taper, or ``fn(eta)`` of the span fraction: an
+    elliptic planform, say) along the axis perpendicular to
     both. ``chord_axis`` points from the trailing to the leading edge (default: the
     perpendicular's direction closest to a positive coordinate axis, e.g. +x for a wing with
     span along y and normal along z); it places the quarter chord and signs the rotational
@@ -75,8 +76,10 @@ class Surface:
 
     def chords(self) -> np.ndarray:
         """The chord at every strip's middle."""
-        c = np.atleast_1d(np.asarray(self.chord, float))
         s = (np.arange(self.strips) + 0.5) / self.strips
+        if callable(self.chord):
+            return np.array([float(self.chord(e)) for e in s])
+        c = np.atleast_1d(np.asarray(self.chord, float))
         return np.full(self.strips, c[0]) if c.size == 1 else c[0] + (c[1] - c[0]) * s
 
     def twists(self) -> np.ndarray:
@@ -114,9 +117,13 @@ class Surface:
             out.append(f"strips must be a positive integer, got {self.strips!r}")
         if not (np.isfinite(self.span) and self.span > 0):
             out.append(f"span must be a positive length (m), got {self.span!r}")
-        c = np.atleast_1d(np.asarray(self.chord, float))
-        if c.size not in (1, 2) or not np.all(np.isfinite(c)) or np.any(c <= 0):
-            out.append(f"chord must be a positive length or (root, tip), got {self.chord!r}")
+        try:
+            c = self.chords() if callable(self.chord) and not out else np.atleast_1d(np.asarray(self.chord, float))
+        except Exception:   # a chord function that cannot take a number, or text
+            c = np.array([np.nan])
+        if (c.size not in (1, 2) and not callable(self.chord)) or not np.all(np.isfinite(c)) or np.any(c <= 0):
+            out.append(f"chord must be a positive length, (root, tip) or fn(eta) positive at every strip, "
+                       f"got {self.chord!r}")
         if np.shape(self.root) != (3,) or not np.all(np.isfinite(np.asarray(self.root, float))):
             out.append(f"root must be 3 finite numbers (body frame), got {self.root!r}")
         try:

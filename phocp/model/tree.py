@@ -195,12 +195,13 @@ class Model:
         return self
 
     def aero(self, body: str, surface: "_aero.Surface", coefficients, added_mass: bool = False,
-             rotational: bool = False, unsteady: bool = False) -> "Model":
+             rotational: bool = False, unsteady: bool = False, inflow=None) -> "Model":
         """A lifting surface on ``body`` (the thesis's air-flow port): strip theory with the
         coefficient set ``coefficients`` and the options of :mod:`phocp.aero` (added mass,
-        rotational circulation, Wagner lag). A body may carry several surfaces."""
+        rotational circulation, Wagner lag); ``inflow=aero.LiftingLine()`` joins it to the
+        model's lifting line (:mod:`phocp.aero.inflow`). A body may carry several surfaces."""
         self.surfaces.append(_aero.Part(body, surface, coefficients, bool(added_mass),
-                                        bool(rotational), bool(unsteady)))
+                                        bool(rotational), bool(unsteady), inflow))
         return self
 
     def without_air(self) -> "Model":

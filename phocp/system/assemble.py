@@ -470,7 +470,8 @@ class _Loads:
     own: list
     G_dyn: list
     parts: dict
-    air: dict = field(default_factory=lambda: {"outputs": {}, "powers": {}, "stored": ca.SX(0), "lag": []})
+    air: dict = field(default_factory=lambda: {"outputs": {}, "powers": {}, "stored": ca.SX(0), "lag": [],
+                                                "lag_of": {}, "induced": {}})
     ext_power: dict = field(default_factory=dict)
 
 
@@ -482,6 +483,7 @@ def _backward(model: Model, links: list[Link], t, motion: _Motion, v: _Vars) -> 
     G_dyn = [np.asarray(L.G, float) + sum((_aero.added_mass(model.atmosphere, p) for p in parts.get(i, ())
                                 if p.added_mass), np.zeros((6, 6))) for i, L in enumerate(links)]
     loads = _Loads([None] * n, [None] * n, G_dyn, parts)
+    _lifting_line(links, motion, parts, v, loads.air)
     children = {i: [k for k, C in enumerate(links) if C.parent == i] for i in range(n)}
     for i in reversed(range(n)):
         L = links[i]
@@ -491,6 +493,35 @@ def _backward(model: Model, links: list[Link], t, motion: _Motion, v: _Vars) -> 
             Wi += motion.A[c].T @ loads.W[c]
         loads.W[i] = v.link(f"wrench:{L.name}", Wi) if i in motion.q else Wi
     return loads
+
+
+def _lifting_line(links: list[Link], motion: _Motion, parts: dict, v: _Vars, air: dict) -> None:
+    """Weissinger's lifting line over every surface with an inflow (:mod:`phocp.aero.inflow`),
+    before the bodies' ports: their lag states, made here (the horseshoes' strengths), and each
+    strip's induced velocities in its body's frame, kept in ``air`` for :func:`_air_port`."""
+    wings, keys = [], []
+    for i, plist in parts.items():
+        R, p = motion.H0w[i][0:3, 0:3], motion.H0w[i][0:3, 3]
+        for k, part in enumerate(plist):
+            if part.inflow is None:
+                continue
+            name = links[i].name
+            label = f"lag:{name}.{k}" if len(plist) > 1 else f"lag:{name}"
+            s, n = part.surface, part.surface.strips
+            lag = air["lag_of"][(name, k)] = v.state(label, 2 * n, 0.0)
+            y = ca.reshape(lag, n, 2)
+            (A1, _), (A2, _) = _aero.WAGNER
+            E_c, E_n = s.strip_axes()
+            c, qc = s.chords(), s.points(0.25).T
+            half = 0.5 * s.span / n * np.cross(E_c, E_n)                 # half a bound segment
+            world = lambda P: [R @ ca.DM(P[j]) + p for j in range(n)]  # noqa: E731
+            wings.append({"A": world(qc - half), "B": world(qc + half), "Q": world(qc),
+                          "X": world(qc - 0.5 * c[:, None] * E_c), "d": [-(R @ ca.DM(e)) for e in E_c],
+                          "n": [R @ ca.DM(e) for e in E_n], "chord": c, "core": part.inflow.core * c.mean(),
+                          "gamma": (A1 * y[:, 0] + A2 * y[:, 1]) / (A1 + A2)})
+            keys.append(((name, k), R))
+    for (key, R), (w_q, w_x) in zip(keys, _aero.induced_velocities(wings)):
+        air["induced"][key] = (w_q @ R, w_x @ R)    # rows: (R^T w)^T, the body frame
 
 
 def _own_wrench(model: Model, links: list[Link], i: int, t, motion: _Motion, loads: _Loads, v: _Vars):
@@ -601,8 +632,17 @@ def _work(links: list[Link], loads: _Loads, ports: _Ports, v: _Vars) -> tuple:
 def _dae(t, x, v: _Vars, alg: list, lag: list) -> dict:
     """The implicit DAE of index one (module docstring), the air's lag states starting steady."""
     if lag:  # a steady start: each lag state at the circulation of the start state
-        start = ca.Function("circulation", [t, x], [ca.vertcat(*[c for _, c in lag])])
+        circulation = ca.vertcat(*[c for _, c in lag])
+        start = ca.Function("circulation", [t, x], [circulation])
         values = np.array(start(0.0, np.array(v.x0, float)), float).ravel()
+        idx = [i for label, c in lag for i in range(v.x_names.index(f"{label}[0]"), v.x_names.index(f"{label}[0]") + c.numel())]
+        if ca.depends_on(circulation, x[idx]):   # a lifting line: its circulation and its wake's, together
+            y = ca.SX.sym("y", len(idx))
+            X = ca.SX(ca.DM(v.x0))
+            X[idx] = y
+            steady = ca.rootfinder("steady_circulation", "newton", ca.Function("r", [y], [start(0.0, X) - y]),
+                                   {"abstol": 1e-12})
+            values = np.array(steady(values), float).ravel()
         for (label, c), value in zip(lag, np.split(values, np.cumsum([c.numel() for _, c in lag])[:-1])):
             k = v.x_names.index(f"{label}[0]")
             v.x0[k:k + value.size] = value.tolist()
@@ -759,11 +799,10 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
     R = H_0_c[0:3, 0:3]
     W, angles = ca.SX.zeros(6), []
     for k, part in enumerate(parts):
-        lag = None
-        if part.unsteady:
-            label = f"lag:{body}.{k}" if len(parts) > 1 else f"lag:{body}"
+        lag, label = air["lag_of"].get((body, k)), f"lag:{body}.{k}" if len(parts) > 1 else f"lag:{body}"
+        if part.unsteady and lag is None:
             lag = v.state(label, 2 * part.surface.strips, 0.0)
-        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, lag)
+        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, lag, air["induced"].get((body, k)))
         if part.unsteady:
             v.rates[label] = port["lag_rate"]
             air["lag"].append((label, ca.vertcat(port["circulation"], port["circulation"])))
