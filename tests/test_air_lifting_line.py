@@ -110,3 +110,10 @@ def test_the_ocp_gradient_with_a_lifting_line_is_its_finite_difference():
     problem = ocp.Problem(m, controls=["wing"], horizon=0.3)
     problem.bounds("wing", q=(-0.5, 0.5)).minimize(ocp.EffortSquared())
     assert_jacobian_is_finite_difference(problem.transcribe(ocp.DirectCollocation(N=3, degree=2)))
+
+
+def test_a_file_keeps_the_lifting_line(tmp_path):
+    """A surface on the lifting line goes into a URDF with its core and comes back on it."""
+    m0 = wing(1.04, 0.2, 6, core=0.02)
+    m1 = ph.from_urdf(m0.to_urdf(tmp_path / "wing.urdf"))
+    assert m1.surfaces[0].inflow == aero.LiftingLine(0.02) and m1.surfaces == m0.surfaces

@@ -369,7 +369,7 @@ def from_urdf(source, drives: dict | None = None, floating: bool = True, *, grav
     if air is not None or parts:  # a file of surfaces without air was written in vacuum
         m.air(air)
     for p in parts:
-        m.aero(p.body, p.surface, p.coefficients, p.added_mass, p.rotational, p.unsteady)
+        m.aero(p.body, p.surface, p.coefficients, p.added_mass, p.rotational, p.unsteady, p.inflow)
     try:  # the links' numbers as phocp reads them (inertias, axes, drives), with the above
         m.validate()
     except ModelError as exc:
@@ -619,7 +619,8 @@ def _read_part(el) -> aero.Part:
     bad = [f"{k}={v!r}" for k, v in flags.items() if v not in ("true", "false")]
     if bad:
         raise ValueError(f"{', '.join(bad)}: options are 'true' or 'false'")
-    surface = _build(aero.Surface, {k: v for k, v in el.attrib.items() if k not in ("body",) + _OPTIONS})
+    surface = _build(aero.Surface, {k: v for k, v in el.attrib.items() if k not in ("body", "inflow_core") + _OPTIONS})
+    inflow = None if el.get("inflow_core") is None else aero.LiftingLine(float(el.get("inflow_core")))
     sets = el.findall(f"{{{_NS}}}coefficients")
     if len(sets) != 1:
         raise ValueError(f"needs one phocp:coefficients element, has {len(sets)}")
@@ -627,7 +628,8 @@ def _read_part(el) -> aero.Part:
     if kind not in _SETS:
         raise ValueError(f"coefficients type {kind!r} is not one of {sorted(_SETS)}")
     coefficients = _build(_SETS[kind], {k: v for k, v in sets[0].attrib.items() if k != "type"})
-    return aero.Part(el.get("body"), surface, coefficients, **{k: v == "true" for k, v in flags.items()})
+    return aero.Part(el.get("body"), surface, coefficients, **{k: v == "true" for k, v in flags.items()},
+                     inflow=inflow)
 
 
 def _read_air(xml: ET.Element, where: str) -> tuple:
@@ -672,6 +674,7 @@ def _write_air(robot: ET.Element, model: Model, shift: dict) -> list[str]:
         root = np.asarray(part.surface.root, float) + shift[part.body]
         el = ET.SubElement(robot, "phocp:surface", body=part.body,
                            **{o: str(getattr(part, o)).lower() for o in _OPTIONS},
+                           **({} if part.inflow is None else {"inflow_core": _num(part.inflow.core)}),
                            **_attrs(replace(part.surface, root=tuple(root))))
         ET.SubElement(el, "phocp:coefficients", type=type(c).__name__, **_attrs(c))
     return dropped
