@@ -12,14 +12,14 @@ PACKAGE = ROOT / "phocp"
 # modules in import order too: a module imports only those before it.
 LAYERS = [
     ("maths", ["maths.lie", "maths.inertia", "maths"]),
-    ("aero", ["aero.surface", "aero.coefficients", "aero.atmosphere", "aero.strips", "aero"]),
+    ("aero", ["aero.surface", "aero.coefficients", "aero.atmosphere", "aero.inflow", "aero.strips", "aero"]),
     ("model", ["model.profiles", "model.joints", "model.drives", "model.tree", "model"]),
     ("system", ["system.compile", "system.assemble", "system"]),
     ("results", ["results.flight", "results.result", "results.split", "results"]),
     ("simulation", ["simulation.simulate", "simulation"]),
     ("ocp", ["ocp.collocation", "ocp.problem", "ocp.handover", "ocp.signals", "ocp.context", "ocp.scaling",
              "ocp.nlp", "ocp.solution", "ocp.transcription", "ocp.refine", "ocp.outcome", "ocp"]),
-    ("stability", ["stability.floquet", "stability"]),
+    ("stability", ["stability.floquet", "stability.lqr", "stability"]),
     ("outputs", ["outputs.viz", "outputs.viewer", "outputs.urdf", "outputs.report", "outputs.sweep",
                  "outputs.cli", "outputs"]),
 ]

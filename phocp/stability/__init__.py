@@ -1,7 +1,7 @@
 """The stability layer: whether a flight holds itself. Floquet multipliers of a periodic
 orbit (a trimmed flapping flight, an optimised periodic solution) from the integrator's
 forward sensitivities, and the modes of a fixed point (a steady glide), each named by the
-states it moves (:mod:`.floquet`). It reads systems, simulations and optimal solutions.
+states it moves (:mod:`.floquet`); the periodic LQR along an orbit (:mod:`.lqr`). It reads systems, simulations and optimal solutions.
 
     from phocp import stability
     fl = stability.floquet(model, period=0.25)        # or stability.floquet(solution)
@@ -9,5 +9,7 @@ states it moves (:mod:`.floquet`). It reads systems, simulations and optimal sol
     fl.multipliers, fl.exponents, fl.monodromy, fl.states
 """
 from .floquet import Floquet, Mode, floquet, modes, periodic_inputs
+from .lqr import Linearisation, PeriodicLQR, linearise, periodic_lqr, periodic_riccati
 
-__all__ = ["Floquet", "Mode", "floquet", "modes", "periodic_inputs"]
+__all__ = ["Floquet", "Mode", "floquet", "modes", "periodic_inputs",
+           "Linearisation", "PeriodicLQR", "linearise", "periodic_lqr", "periodic_riccati"]

@@ -31,6 +31,7 @@ eigenvalues of ``df/dx`` at the point, named.
 """
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -199,6 +200,12 @@ class _Chart:
             else:
                 out.append(x[i] - self.x0[i])
         return ca.vertcat(*out)
+
+    def at(self, x0) -> "_Chart":
+        """The same coordinates about another point (a later state of the orbit)."""
+        other = copy.copy(self)
+        other.x0 = np.asarray(x0, float)
+        return other
 
     def rotations(self):
         """``(k, body)``: where each free parent's rotation coordinates start."""
