@@ -28,6 +28,16 @@ def _axis(spec, what: str):
     return v / n, None
 
 
+def _along_span(spec, strips: int) -> np.ndarray:
+    """A chord or twist at every strip's middle: a number, ``(root, tip)`` (linear) or
+    ``fn(eta)`` of the span fraction."""
+    eta = (np.arange(strips) + 0.5) / strips
+    if callable(spec):
+        return np.array([float(spec(e)) for e in eta])
+    v = np.atleast_1d(np.asarray(spec, float))
+    return np.full(strips, v[0]) if v.size == 1 else v[0] + (v[1] - v[0]) * eta
+
+
 @dataclass(frozen=True)
 class Surface:
     """A flat plate fixed in a body (body frame): strips from ``root`` (the middle of the
@@ -76,19 +86,11 @@ class Surface:
 
     def chords(self) -> np.ndarray:
         """The chord at every strip's middle."""
-        s = (np.arange(self.strips) + 0.5) / self.strips
-        if callable(self.chord):
-            return np.array([float(self.chord(e)) for e in s])
-        c = np.atleast_1d(np.asarray(self.chord, float))
-        return np.full(self.strips, c[0]) if c.size == 1 else c[0] + (c[1] - c[0]) * s
+        return _along_span(self.chord, self.strips)
 
     def twists(self) -> np.ndarray:
         """The twist of every strip (rad), at its middle."""
-        eta = (np.arange(self.strips) + 0.5) / self.strips
-        if callable(self.twist):
-            return np.array([float(self.twist(e)) for e in eta])
-        t = np.atleast_1d(np.asarray(self.twist, float))
-        return np.full(self.strips, t[0]) if t.size == 1 else t[0] + (t[1] - t[0]) * eta
+        return _along_span(self.twist, self.strips)
 
     def strip_axes(self) -> tuple[np.ndarray, np.ndarray]:
         """``(E_c, E_n)``, (strips, 3): every strip's chord (leading edge) and normal directions,
