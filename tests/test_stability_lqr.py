@@ -16,7 +16,7 @@ from scipy.linalg import block_diag, solve_discrete_are
 import casadi as ca
 import phocp as ph
 from phocp import inertia, stability
-from phocp.stability.lqr import linearise, periodic_lqr, periodic_riccati
+from phocp.stability.lqr import closed_loop, linearise, periodic_lqr, periodic_riccati
 
 
 def test_an_lti_system_as_periodic_is_the_dare():
@@ -85,3 +85,21 @@ def test_bad_weights_and_controls_are_refused():
         periodic_riccati(A, B, [[1.0, 1.0], [0.0, 1.0]], 1.0)
     with pytest.raises(ValueError, match=r"controls \['wing'\] are no inputs of the model"):
         linearise(driven_mathieu(), np.pi, 4, ["wing"], inputs=ZERO)
+
+
+def test_the_lqr_recovers_from_a_kick_that_the_open_loop_does_not():
+    """The unstable Mathieu oscillator kicked by 0.01 off its orbit (y = 0): open loop its
+    deviation grows by the unstable multiplier each period; under the sampled periodic LQR
+    (24 steps a period) it dies out, the feedback's per-period decay the closed loop's
+    spectral radius."""
+    m = driven_mathieu()
+    lqr = periodic_lqr(m, np.pi, 24, ["mass"], np.eye(2), 0.1, inputs=ZERO)
+    kick = np.zeros(len(ph.assemble(m).x_names))
+    kick[0] = 0.01
+    free = closed_loop(m, lqr, 4, kick=kick, inputs=ZERO, feedback=False)
+    held = closed_loop(m, lqr, 4, kick=kick, inputs=ZERO)
+    mu = np.abs(stability.floquet(m, np.pi, inputs=ZERO).multipliers).max()
+    per_period = held["deviation"][24::24] / held["deviation"][:-24:24]
+    assert free["deviation"][-1] > 0.01 * mu ** 3 > 0.01
+    assert held["deviation"][-1] < 0.1 * 0.01
+    assert np.all(per_period < 1)

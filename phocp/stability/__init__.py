@@ -9,7 +9,7 @@ states it moves (:mod:`.floquet`); the periodic LQR along an orbit (:mod:`.lqr`)
     fl.multipliers, fl.exponents, fl.monodromy, fl.states
 """
 from .floquet import Floquet, Mode, floquet, modes, periodic_inputs
-from .lqr import Linearisation, PeriodicLQR, linearise, periodic_lqr, periodic_riccati
+from .lqr import Linearisation, PeriodicLQR, closed_loop, linearise, periodic_lqr, periodic_riccati
 
 __all__ = ["Floquet", "Mode", "floquet", "modes", "periodic_inputs",
-           "Linearisation", "PeriodicLQR", "linearise", "periodic_lqr", "periodic_riccati"]
+           "Linearisation", "PeriodicLQR", "closed_loop", "linearise", "periodic_lqr", "periodic_riccati"]

@@ -25,7 +25,7 @@ import numpy as np
 from ..simulation.simulate import _input_signal
 from .floquet import _Chart, _flow, _start, _system
 
-__all__ = ["Linearisation", "PeriodicLQR", "linearise", "periodic_riccati", "periodic_lqr"]
+__all__ = ["Linearisation", "PeriodicLQR", "linearise", "periodic_riccati", "periodic_lqr", "closed_loop"]
 
 
 @dataclass
@@ -37,6 +37,8 @@ class Linearisation:
     times: np.ndarray
     states: list
     controls: list
+    orbit: np.ndarray = None        # (steps + 1, n_x): the full state at each step's start
+    chart: object = None            # the chart the A_k, B_k are written in (about the orbit)
 
     @property
     def monodromy(self) -> np.ndarray:
@@ -60,42 +62,48 @@ class PeriodicLQR:
         return float(np.abs(self.multipliers).max())
 
 
-def linearise(target, period: float, steps: int, controls, x0=None, inputs=None, start: float = 0.0,
-              rtol: float = 1e-10) -> Linearisation:
-    """``A_k``, ``B_k`` over ``steps`` equal steps of one ``period`` of the orbit from ``x0``
-    (module docstring); ``controls``: the inputs perturbed, by name of ``system.u_names``
-    (``u:<joint>`` of an Input drive, a motor's voltage) or of their joint."""
-    system = _system(target)
-    if not isinstance(steps, int) or steps < 1:
-        raise ValueError(f"linearise: steps must be a positive integer, got {steps!r}")
+def _stepper(system, steps_h: float, controls, x0, inputs) -> tuple:
+    """``(F, chosen, chart)``: CVODES over one step of ``steps_h`` with the chosen inputs'
+    perturbation ``du`` held and the step's start time as parameters (``p = (du, t0)``)."""
     names = list(system.u_names)
-    chosen = [n for c in controls for n in names if n == c or n.split("[")[0] in (c, f"u:{c}")]
-    missing = [c for c in controls if not any(n == c or n.split("[")[0] in (c, f"u:{c}") for n in names)]
+    match = lambda n, c: n == c or n.split("[")[0] in (c, f"u:{c}")   # noqa: E731
+    chosen = [n for c in controls for n in names if match(n, c)]
+    missing = [c for c in controls if not any(match(n, c) for n in names)]
     if missing or not chosen:
         raise ValueError(f"linearise: controls {missing or list(controls)} are no inputs of the model; "
                          f"its inputs are {names} (Input drives, motors)")
-    x0 = _start(system, x0, "linearise")
     u_of = _input_signal(system, inputs)
     e = system.explicit()
     du = ca.SX.sym("du", len(chosen))
     E = np.zeros((len(names), len(chosen)))
     for j, n in enumerate(chosen):
         E[names.index(n), j] = 1.0
-    t = e["t"]
-    ode = ca.substitute(e["ode"], e["u"], u_of(t) + ca.DM(E) @ du)
-    chart = _Chart(system, x0, _flow(system, u_of)["ode"], e["x"])
-    h = period / steps
     tau, offset = ca.SX.sym("tau"), ca.SX.sym("offset")
-    dae = {"t": tau, "x": e["x"], "p": ca.vertcat(du, offset),
-           "ode": ca.substitute(ode, t, tau + offset)}
-    F = ca.integrator("step", "cvodes", dae, 0.0, h, {"reltol": rtol, "abstol": rtol * 1e-2,
-                                                     "max_num_steps": 200000})
-    xi = ca.SX.sym("xi", chart.n)
-    A, B, x = [], [], x0
+    ode = ca.substitute(e["ode"], e["u"], u_of(e["t"]) + ca.DM(E) @ du)
+    dae = {"t": tau, "x": e["x"], "p": ca.vertcat(du, offset), "ode": ca.substitute(ode, e["t"], tau + offset)}
+    F = ca.integrator("step", "cvodes", dae, 0.0, steps_h, {"reltol": RTOL, "abstol": RTOL * 1e-2,
+                                                           "max_num_steps": 200000})
+    return F, chosen, _Chart(system, x0, _flow(system, u_of)["ode"], e["x"])
+
+
+RTOL = 1e-10   # the steps' integrator: the A_k to about 1e-8, as the monodromy
+
+
+def linearise(target, period: float, steps: int, controls, x0=None, inputs=None,
+              start: float = 0.0) -> Linearisation:
+    """``A_k``, ``B_k`` over ``steps`` equal steps of one ``period`` of the orbit from ``x0``
+    (module docstring); ``controls``: the inputs perturbed, by name of ``system.u_names``
+    (``u:<joint>`` of an Input drive, a motor's voltage) or of their joint."""
+    system = _system(target)
+    if not isinstance(steps, int) or steps < 1:
+        raise ValueError(f"linearise: steps must be a positive integer, got {steps!r}")
+    x0 = _start(system, x0, "linearise")
+    h = period / steps
+    F, chosen, chart = _stepper(system, h, controls, x0, inputs)
+    xi, du = ca.SX.sym("xi", chart.n), ca.SX.sym("du", len(chosen))
+    A, B, x, orbit = [], [], x0, [x0]
     for k in range(steps):
-        here = chart.at(x)
-        t_k = start + k * h
-        xk1 = F(x0=here.retract(xi), p=ca.vertcat(du, t_k))["xf"]
+        xk1 = F(x0=chart.at(x).retract(xi), p=ca.vertcat(du, start + k * h))["xf"]
         nxt = np.array(ca.Function("xf", [xi, du], [xk1])(np.zeros(chart.n), np.zeros(len(chosen))), float).ravel()
         out = chart.at(nxt).local(xk1)
         seeds_x, seeds_u = ca.DM.eye(chart.n), ca.DM.eye(len(chosen))
@@ -105,7 +113,8 @@ def linearise(target, period: float, steps: int, controls, x0=None, inputs=None,
         A.append(np.array(Ak, float))
         B.append(np.array(Bk, float))
         x = nxt
-    return Linearisation(A, B, start + h * np.arange(steps + 1), chart.names, chosen)
+        orbit.append(nxt)
+    return Linearisation(A, B, start + h * np.arange(steps + 1), chart.names, chosen, np.array(orbit), chart)
 
 
 def periodic_riccati(A: list, B: list, Q, R, tol: float = 1e-12, max_periods: int = 100000) -> tuple:
@@ -152,3 +161,28 @@ def _weight(W, n: int, name: str, semi: bool) -> np.ndarray:
     if low < (-1e-12 if semi else 1e-12) * max(1.0, np.abs(W).max()):
         raise ValueError(f"{name} must be positive {'semi' if semi else ''}definite; its least eigenvalue is {low:.3g}")
     return W
+
+
+def closed_loop(target, lqr: PeriodicLQR, periods: int, kick=None, inputs=None, feedback: bool = True) -> dict:
+    """The orbit flown under the periodic LQR for ``periods`` periods from the orbit's start
+    plus ``kick`` (a perturbation of the full state vector, a gust's effect): at each step k
+    the controls add ``-K_k xi_k`` (``xi_k``: the state's deviation from the orbit's, in the
+    chart) to the orbit's ``inputs``, held over the step (a sampled controller); with
+    ``feedback=False`` the same flight open loop. Returns ``{"t", "x" (full states at the
+    steps), "deviation" (|xi| at the steps), "u" (the feedback)}``."""
+    lin = lqr.linearisation
+    system = _system(target)
+    N, h = len(lin.A), float(lin.times[1] - lin.times[0])
+    F, chosen, _ = _stepper(system, h, lin.controls, lin.orbit[0], inputs)
+    x = np.array(lin.orbit[0], float) + (0 if kick is None else np.asarray(kick, float))
+    ts, xs, dev, us = [], [], [], []
+    for step in range(periods * N):
+        k = step % N
+        xi = np.array(ca.evalf(lin.chart.at(lin.orbit[k]).local(ca.DM(x))), float).ravel()
+        du = -lqr.K[k] @ xi if feedback else np.zeros(len(chosen))
+        ts.append(lin.times[0] + step * h)
+        xs.append(x)
+        dev.append(float(np.linalg.norm(xi)))
+        us.append(du)
+        x = np.array(F(x0=x, p=np.concatenate([du, [ts[-1]]]))["xf"], float).ravel()
+    return {"t": np.array(ts), "x": np.array(xs), "deviation": np.array(dev), "u": np.array(us)}
