@@ -36,7 +36,10 @@ trim: the glider pitches up and down as it settles (its phugoid), 6 s.
 
 Notes: a rigid glider cannot fold its wings as the hawk does at high speed (Tucker & Heine
 measured the span shrinking from 1.02 to 0.68 m), so its polar departs from theirs where
-the hawk flexes: compare the shape, not every point.
+the hawk flexes: compare the shape, not every point. The summary's ``validation`` rows hold
+its best lift to drag and least sink to within 15 % of the hawk's (10.9 and 0.81 m/s): a
+rigid plate of the hawk's mass, span and area with one profile drag, against a bird that
+flexes and whose profile drag changes with speed, can promise no closer.
 """
 from __future__ import annotations
 
@@ -202,6 +205,10 @@ def main(argv=None) -> dict:
         "energy_balance_max_rel": float(energy), "perturbed_speed_end_m_s": speed_end,
         "tucker_heine": TUCKER_HEINE, "wall_time_s": timer.s,
     }
+    source = "Tucker & Heine 1990, J Exp Biol 149:469, Harris' hawk in a tilting wind tunnel"
+    metrics["validation"] = [
+        report.validation("best lift to drag", glide["lift_to_drag"], TUCKER_HEINE["lift_to_drag_max"], source, (0.85, 1.15)),
+        report.validation("least sink [m/s]", best["sink_m_s"], TUCKER_HEINE["min_sink_m_s"], source, (0.85, 1.15))]
     metrics["flight"] = flight_numbers(res, wings=("wing_L", "wing_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics,
                          {"mass": MASS, "span": SPAN, "body": BODY, "wing": WING, "tail": TAIL,

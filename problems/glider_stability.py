@@ -17,7 +17,10 @@ glider's), trimmed by Newton's method at each speed.
 
 Notes: Lanchester's approximation assumes a constant angle of attack and lift slope, no
 pitch dynamics and thrust-free level flight; the glider has all of those only roughly, so
-agreement within about 10 % is what the approximation promises.
+agreement within about 10 % is what the approximation promises: the summary's
+``validation`` rows hold the phugoid's period to that band at every speed. Its damping
+ratio (0.64-1.41 times Lanchester's over the speeds) is reported, not held: the
+approximation's damping is known to be rough.
 """
 from __future__ import annotations
 
@@ -125,6 +128,10 @@ def main(argv=None) -> dict:
         "simulated_over_linear_rate": decay / rate,
         "energy_balance_max_rel": float(energy), "wall_time_s": timer.s,
     }
+    metrics["validation"] = [
+        report.validation(f"phugoid period at {r['speed_m_s']:g} m/s [s]", r["phugoid_period_s"],
+                          r["lanchester_period_s"], "Lanchester 1908, Aerodonetics; as Etkin & Reid, Dynamics "
+                          "of Flight, 1996, sec. 6.5: pi sqrt(2) V / g", (0.9, 1.1)) for r in rows]
     metrics["flight"] = flight_numbers(res, wings=("wing_L", "wing_R"))   # docs: phocp.results.flight
     report.write_summary(args, metrics,
                          {"glider": "problems/glider.py", "speeds_m_s": list(map(float, speeds)), "kick_m_s": KICK},

@@ -17,7 +17,7 @@ from .. import __version__
 from ..results.result import _atomic, _jsonable
 
 __all__ = ["parse_args", "common_options", "add_animation_options", "animation_options",
-           "write_summary", "save_motion", "finish", "Timer", "MOTION_KINDS", "MOTION_SAMPLES"]
+           "write_summary", "save_motion", "validation", "finish", "Timer", "MOTION_KINDS", "MOTION_SAMPLES"]
 #: What ``results/NAME/result`` (and a map point's motion) keeps: the motion, and what every
 #: generic figure of :func:`phocp.viz.plot_result` reads (energies, work, what motors store,
 #: momenta, the air's world force and moment), and the motors' channels.
@@ -121,6 +121,18 @@ def save_motion(args: argparse.Namespace, result, samples: int = MOTION_SAMPLES)
     if not getattr(args, "no_view", False):
         viewer.write(result.subset(("pose", "wrench", "aero_wrench")), args.out / "view.html")
     return args.out / "animation.gif"
+
+
+def validation(quantity: str, phocp: float, reference: float, source: str, band: tuple,
+               verified: bool = False) -> dict:
+    """A validation row: phocp's ``quantity`` against ``reference`` from ``source`` (author,
+    year, table or figure), their ratio and the ``band`` it must fall in (why that band is
+    the problem's docstring's to say); ``verified``: whether the reference number was checked
+    in its source (unverified ones are marked so wherever the row is shown)."""
+    ratio = float(phocp) / float(reference)
+    return {"quantity": quantity, "phocp": float(phocp), "reference": float(reference),
+            "source": source + ("" if verified else " (unverified)"), "ratio": ratio,
+            "band": [float(band[0]), float(band[1])], "in_band": bool(band[0] <= ratio <= band[1])}
 
 
 def finish(metrics: dict, lines: int = 10) -> dict:
