@@ -74,10 +74,10 @@ the air the surfaces move in), and :mod:`.strips` is the port that puts them tog
 :func:`added_mass`).
 """
 from .atmosphere import Air, still_air_drag
-from .coefficients import Angle, Coefficients, Dickinson, Table, ThinAirfoil, Wang
+from .coefficients import Angle, Coefficients, Dickinson, DynamicStall, Table, ThinAirfoil, Wang
 from .inflow import LiftingLine, induced_velocities
 from .strips import WAGNER, Part, added_mass, strip_wrench
 from .surface import Surface
 
-__all__ = ["Air", "Surface", "LiftingLine", "Angle", "Coefficients", "Table", "Dickinson", "Wang", "ThinAirfoil", "Part",
+__all__ = ["Air", "Surface", "LiftingLine", "Angle", "Coefficients", "Table", "DynamicStall", "Dickinson", "Wang", "ThinAirfoil", "Part",
            "WAGNER", "strip_wrench", "added_mass", "still_air_drag", "induced_velocities"]

@@ -132,13 +132,21 @@ class ThinAirfoil(_Set):
         return 2 * np.pi if AR is None else 2 * np.pi * AR / (AR + 2)
 
     def __call__(self, angle: Angle):
-        s2, c2 = angle.sin2, angle.cos2
-        k = 0.5 * self.slope                                 # C_L attached = k s2
-        induced = 0 if self.aspect_ratio is None else k * k / (np.pi * self.efficiency * self.aspect_ratio)
+        return self.blend(angle, self.separation(angle))
+
+    def separation(self, angle: Angle):
+        """The stall weight w of the static set (0 attached, 1 separated) at ``angle``."""
         # w in terms of c2 (sin^2 a = (1 - c2) / 2), as the logistic 1 / (1 + e^(-2x)) that
         # (1 + tanh x) / 2 is, with the constants folded: exp is cheaper than tanh in C
         b = 1 / (np.sin(np.radians(self.stall_deg)) ** 2 * self.width)
-        w = 1 / (1 + ca.exp(b * c2 - (b - 2 / self.width)))
+        return 1 / (1 + ca.exp(b * angle.cos2 - (b - 2 / self.width)))
+
+    def blend(self, angle: Angle, w):
+        """``(C_L, C_D)`` with the flow separated by the weight ``w``: the static set at
+        ``w = separation(angle)``, a lagging one under :class:`DynamicStall`."""
+        s2, c2 = angle.sin2, angle.cos2
+        k = 0.5 * self.slope                                 # C_L attached = k s2
+        induced = 0 if self.aspect_ratio is None else k * k / (np.pi * self.efficiency * self.aspect_ratio)
         di = induced * s2 * s2                               # induced drag, attached
         return s2 * (k + w * (0.99 - k)), self.cd0 + di + w * (0.99 * (1 - c2) - di)
 
@@ -148,6 +156,34 @@ class ThinAirfoil(_Set):
         ok &= self.cd0 >= 0 and 0 < self.efficiency <= 1 and 0 < self.stall_deg < 90 and self.width > 0
         return [] if ok else [f"ThinAirfoil: needs aspect_ratio > 0 (or None for 2D), cd0 >= 0, "
                               f"0 < efficiency <= 1, 0 < stall_deg < 90, width > 0; got {self}"]
+
+
+@dataclass(frozen=True)
+class DynamicStall(_Set):
+    """Dynamic stall after Goman & Khrabrov 1994 (J Aircraft 31(5):1109): the static set's
+    separation (a :class:`ThinAirfoil`'s stall weight w, 0 attached, 1 separated) is a state
+    of each strip that lags its static value at a delayed angle,
+    ``tau_1 dw/dt + w = w_static(a - tau_2 da/dt)``, with ``tau_i = tau1 (or tau2) c / q``
+    (chords travelled): smooth, one state per strip (``stall:<body>``), started steady. The
+    lift and drag are the static set's blend at the lagging w, so at low reduced frequency
+    the static curve returns and at higher ones the lift overshoots the static maximum on
+    the way up and falls below it on the way down."""
+    static: ThinAirfoil = None
+    tau1: float = 3.0
+    tau2: float = 1.0
+    label = "dynamic stall"
+
+    def __call__(self, angle: Angle, w=None):
+        return self.static.blend(angle, self.static.separation(angle) if w is None else w)
+
+    def problems(self):
+        if not isinstance(self.static, ThinAirfoil):
+            return [f"DynamicStall: static must be a ThinAirfoil (its stall weight lags), got {self.static!r}"]
+        out = list(self.static.problems())
+        if not all(np.isfinite(v) and v >= 0 for v in (self.tau1, self.tau2)) or self.tau1 <= 0:
+            out.append(f"DynamicStall: tau1 must be > 0 and tau2 >= 0 (chords travelled), got "
+                       f"{self.tau1!r}, {self.tau2!r}")
+        return out
 
 
 @dataclass(frozen=True)

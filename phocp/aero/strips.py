@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from .atmosphere import Air
-from .coefficients import Angle, _Set
+from .coefficients import Angle, DynamicStall, _Set
 from .inflow import LiftingLine
 from .surface import Surface
 
@@ -68,11 +68,13 @@ class Part:
 
 
 # -- the port --------------------------------------------------------------------------------
-def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None) -> dict:
+def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, stall=None, Td_c=None) -> dict:
     """The air's wrench on the body (body frame, about its origin) from ``part`` at time t,
     orientation ``R_0_c`` and body twist ``T_c = (omega, v)``; ``lag`` the (2 strips) lag
     states of the unsteady option; ``induced``: the lifting line's ``(w_quarter, w_three_quarter)``
-    (n x 3, body frame, :mod:`phocp.aero.inflow`), added to the air at the strips. Returns ``{"wrench", "circulation" (quasi-steady, per
+    (n x 3, body frame, :mod:`phocp.aero.inflow`), added to the air at the strips; ``stall``
+    the strips' separation states and ``Td_c`` the body's twist rate, for a
+    :class:`DynamicStall` set (``"stall_rate"`` and ``"stall_start"`` are then returned). Returns ``{"wrench", "circulation" (quasi-steady, per
     strip), "lag_rate" (or None), "angle" (the full angle of attack per strip, rad)}``.
 
     Strip k sits at its quarter-chord point ``r_k`` with its chord and normal directions
@@ -105,9 +107,15 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None) ->
     # unsteady: the circulation follows the air at the three-quarter chord, the pitch rate's
     # share in it (Theodorsen's circulatory lift), and all of it lags (Wagner)
     angle, q_seen, _ = _angle(seen_c, seen_n + ca.DM(0.5 * chord) * omega_s if part.unsteady else seen_n, eps2)
-    cl, cd, *cm = part.coefficients(angle)
+    out = {}
+    if isinstance(part.coefficients, DynamicStall):
+        cl, cd = part.coefficients(angle, stall)
+        out.update(_stall(part, air, t, R_0_c, T_c, Td_c, r, E_c, E_n, seen_c, seen_n, angle, q_seen, stall, eps2))
+        cm = []
+    else:
+        cl, cd, *cm = part.coefficients(angle)
     circulation = 0.5 * cl * q_seen * ca.DM(chord)           # Gamma_qs per strip (m^2/s)
-    out = {"circulation": circulation, "lag_rate": None, "angle": angle.full}
+    out.update({"circulation": circulation, "lag_rate": None, "angle": angle.full})
     if part.unsteady:
         y = ca.reshape(lag, n, 2)                            # column i: lag state i of every strip
         gamma = (1 - sum(A for A, _ in WAGNER)) * circulation
@@ -130,6 +138,28 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None) ->
         M = M + ca.DM(np.cross(e_c, e_n)) * ca.dot(ca.DM(0.5 * rho * ds * chord ** 2), cm[0] * q2)
     out["wrench"] = ca.vertcat(M, F)
     return out
+
+
+def _stall(part: Part, air: Air, t, R, T_c, Td_c, r, E_c, E_n, u_c, u_n, angle: Angle, q, w, eps2) -> dict:
+    """The separation's rate ``(w_static(a - tau_2 c/q da/dt) - w) q / (tau_1 c)`` per strip
+    (:class:`DynamicStall`) and its steady start ``w_static(a)``. ``da/dt`` from the rate of
+    the strip's relative air: ``d/dt (R^T w_air - v - omega x r) = R^T w_air' - omega x R^T w_air
+    - v' - omega' x r``."""
+    ds = part.coefficients
+    chord = ca.DM(part.surface.chords())
+    w_air = air.velocity(t)
+    a_dot = R.T @ ca.jacobian(w_air, t) - ca.cross(T_c[0:3], R.T @ w_air) - Td_c[3:6]
+    u_dot = ca.DM(E_c) @ a_dot, ca.DM(E_n) @ a_dot
+    turn = ca.DM(np.cross(r, E_c)) @ Td_c[0:3], ca.DM(np.cross(r, E_n)) @ Td_c[0:3]   # omega' x r
+    uc_dot, un_dot = u_dot[0] - turn[0], u_dot[1] - turn[1]
+    if part.unsteady:   # the seen normal velocity carries (c/2) omega_s
+        (_, e_c, e_n), _ = part.surface.frame()
+        un_dot = un_dot + 0.5 * chord * ca.dot(Td_c[0:3], ca.DM(np.cross(e_c, e_n)))
+    rate = (u_n * uc_dot - u_c * un_dot) / (u_c * u_c + u_n * u_n + eps2)
+    delay = 2 * ds.tau2 * chord / q * rate                    # twice the angle's delay
+    late = Angle(None, angle.cos2 * ca.cos(delay) + angle.sin2 * ca.sin(delay), None)
+    return {"stall_rate": (q / (ds.tau1 * chord)) * (ds.static.separation(late) - w),
+            "stall_start": ds.static.separation(angle)}
 
 
 def _angle(u_c, u_n, eps2: float) -> tuple:

@@ -635,7 +635,8 @@ def _dae(t, x, v: _Vars, alg: list, lag: list) -> dict:
         circulation = ca.vertcat(*[c for _, c in lag])
         start = ca.Function("circulation", [t, x], [circulation])
         values = np.array(start(0.0, np.array(v.x0, float)), float).ravel()
-        idx = [i for label, c in lag for i in range(v.x_names.index(f"{label}[0]"), v.x_names.index(f"{label}[0]") + c.numel())]
+        first = {label: v.x_names.index(f"{label}[0]" if f"{label}[0]" in v.x_names else label) for label, _ in lag}
+        idx = [i for label, c in lag for i in range(first[label], first[label] + c.numel())]
         if ca.depends_on(circulation, x[idx]):   # a lifting line: its circulation and its wake's, together
             y = ca.SX.sym("y", len(idx))
             X = ca.SX(ca.DM(v.x0))
@@ -644,7 +645,7 @@ def _dae(t, x, v: _Vars, alg: list, lag: list) -> dict:
                                    {"abstol": 1e-12})
             values = np.array(steady(values), float).ravel()
         for (label, c), value in zip(lag, np.split(values, np.cumsum([c.numel() for _, c in lag])[:-1])):
-            k = v.x_names.index(f"{label}[0]")
+            k = first[label]
             v.x0[k:k + value.size] = value.tolist()
     return {"t": t, "x": x, "z": _vcat(v.z), "u": _vcat(v.u),
             "ode": ca.vertcat(*[v.rates[label] for label, _ in v.x]), "alg": _vcat(alg)}
@@ -802,7 +803,14 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
         lag, label = air["lag_of"].get((body, k)), f"lag:{body}.{k}" if len(parts) > 1 else f"lag:{body}"
         if part.unsteady and lag is None:
             lag = v.state(label, 2 * part.surface.strips, 0.0)
-        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, lag, air["induced"].get((body, k)))
+        stall = None
+        if isinstance(part.coefficients, _aero.DynamicStall):
+            stall_label = "stall" + label[3:]
+            stall = v.state(stall_label, part.surface.strips, 0.0)
+        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, lag, air["induced"].get((body, k)), stall, Td_c)
+        if stall is not None:
+            v.rates[stall_label] = port["stall_rate"]
+            air["lag"].append((stall_label, port["stall_start"]))
         if part.unsteady:
             v.rates[label] = port["lag_rate"]
             air["lag"].append((label, ca.vertcat(port["circulation"], port["circulation"])))
