@@ -80,3 +80,17 @@ def test_wings_that_carry_no_surface_are_refused():
     res = ph.simulate(flapping(moving=False), 0.1, dt=0.05)
     with pytest.raises(ValueError, match=r"wings \['tail'\] carry no surface"):
         flight_numbers(res, wings=("tail",))
+
+
+def test_a_saved_run_with_a_chord_function_keeps_its_numbers(tmp_path):
+    """A surface whose chord is a function is described by its strips' chords, so the saved
+    and reloaded run gives the same flight numbers (a function would not survive the file)."""
+    m = flapping(moving=True)
+    p = m.surfaces[0]
+    m.surfaces[0] = aero.Part(p.body, aero.Surface(p.surface.span, lambda eta: 0.1 * (1.2 - eta), "y", "z", strips=6),
+                              p.coefficients)
+    res = ph.simulate(m, 1.0, dt=1 / 16, rtol=1e-8)
+    back = ph.load_result(res.save(tmp_path / "run"))
+    assert flight_numbers(back) == pytest.approx(flight_numbers(res), rel=1e-12, nan_ok=True)
+    assert [ln for ln in back.summary().splitlines() if "flight" in ln] == \
+        [ln for ln in res.summary().splitlines() if "flight" in ln]

@@ -58,10 +58,10 @@ class Part:
 
     def describe(self) -> dict:
         s = self.surface
-        return {"body": self.body, "span": s.span, "chord": s.chord, "span_axis": s.span_axis,
+        return {"body": self.body, "span": s.span, "chord": s.chords().tolist() if callable(s.chord) else s.chord, "span_axis": s.span_axis,
                 "normal_axis": s.normal_axis, "root": list(s.root), "strips": s.strips,
                 "chord_axis": s.chord_axis, "coefficients": type(self.coefficients).__name__,
-                "twist": getattr(s.twist, "__name__", "fn(eta)") if callable(s.twist) else s.twist,
+                "twist": s.twists().tolist() if callable(s.twist) else s.twist,   # a function: per strip
                 "static_stall_deg": self._stall(), "periodic_deg": getattr(self.coefficients, "periodic_deg", None),
                 "added_mass": self.added_mass, "rotational": self.rotational, "unsteady": self.unsteady,
                 "inflow": None if self.inflow is None else repr(self.inflow)}

@@ -63,10 +63,15 @@ def beat_period(result) -> float | None:
 
 
 def _surfaces(desc: dict) -> list[tuple[dict, Surface]]:
-    keys = ("span", "chord", "span_axis", "normal_axis", "root", "strips", "chord_axis")
+    """The described surfaces, rebuilt (a chord or twist given per strip read back by strip)."""
+    keys = ("span", "chord", "span_axis", "normal_axis", "root", "strips", "chord_axis", "twist")
     out = []
     for p in desc.get("surfaces", ()):
-        fields = {k: (tuple(p[k]) if isinstance(p[k], list) else p[k]) for k in keys}
+        fields = {k: (tuple(p[k]) if isinstance(p[k], list) else p[k]) for k in keys if k in p}
+        for k in ("chord", "twist"):
+            v = fields.get(k)
+            if isinstance(v, tuple) and len(v) > 2:   # per strip: the strip's own value
+                fields[k] = (lambda v: lambda eta: v[min(int(eta * len(v)), len(v) - 1)])(v)
         out.append((p, Surface(**fields)))
     return out
 
