@@ -58,13 +58,22 @@ class Part:
 
     def describe(self) -> dict:
         s = self.surface
-        return {"body": self.body, "span": s.span, "chord": s.chords().tolist() if callable(s.chord) else s.chord, "span_axis": s.span_axis,
+        return {"body": self.body, "span": s.span, "chord": _strips_of(s.chord, s.chords) if callable(s.chord) else s.chord, "span_axis": s.span_axis,
                 "normal_axis": s.normal_axis, "root": list(s.root), "strips": s.strips,
                 "chord_axis": s.chord_axis, "coefficients": type(self.coefficients).__name__,
-                "twist": s.twists().tolist() if callable(s.twist) else s.twist,   # a function: per strip
+                "twist": _strips_of(s.twist, s.twists) if callable(s.twist) else s.twist,
                 "static_stall_deg": self._stall(), "periodic_deg": getattr(self.coefficients, "periodic_deg", None),
                 "added_mass": self.added_mass, "rotational": self.rotational, "unsteady": self.unsteady,
                 "inflow": None if self.inflow is None else repr(self.inflow)}
+
+
+def _strips_of(fn, values) -> list | str:
+    """A chord or twist function described by its strips' values (a file holds no function),
+    or by its name where it cannot be evaluated (the model is described before it is checked)."""
+    try:
+        return values().tolist()
+    except Exception:   # a bad function: its problem is reported by Surface.problems
+        return getattr(fn, "__name__", "fn(eta)")
 
 
 # -- the port --------------------------------------------------------------------------------
