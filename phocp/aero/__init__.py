@@ -75,9 +75,9 @@ the air the surfaces move in), and :mod:`.strips` is the port that puts them tog
 """
 from .atmosphere import Air, still_air_drag
 from .coefficients import Angle, Coefficients, Dickinson, DynamicStall, Table, ThinAirfoil, Wang
-from .inflow import LiftingLine, induced_velocities
+from .inflow import Inflow, LiftingLine, induced_velocities
 from .strips import WAGNER, Part, added_mass, strip_wrench
 from .surface import Surface
 
-__all__ = ["Air", "Surface", "LiftingLine", "Angle", "Coefficients", "Table", "DynamicStall", "Dickinson", "Wang", "ThinAirfoil", "Part",
+__all__ = ["Air", "Surface", "LiftingLine", "Inflow", "Angle", "Coefficients", "Table", "DynamicStall", "Dickinson", "Wang", "ThinAirfoil", "Part",
            "WAGNER", "strip_wrench", "added_mass", "still_air_drag", "induced_velocities"]

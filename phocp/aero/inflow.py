@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-__all__ = ["LiftingLine", "induced_velocities"]
+__all__ = ["LiftingLine", "Inflow", "induced_velocities"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,36 @@ class LiftingLine:
         if not (np.isfinite(self.core) and self.core > 0):
             return [f"LiftingLine: core must be a positive number of chords, got {self.core!r}"]
         return []
+
+
+@dataclass(frozen=True)
+class Inflow:
+    """Blade-element momentum for a rotor blade or a flapping wing (``m.aero(...,
+    inflow=aero.Inflow(swept=2 * pi))``): each strip drives the air through its annulus, the
+    swept angle ``swept`` (rad: 2 pi for a rotor, the stroke amplitude for a flapper) times
+    its radius ``r`` (its quarter chord's distance along the span, in the disk's plane, from
+    ``axis`` through the body's origin: the hub or shoulder) times its width. The induced velocity ``v`` (along ``-axis``; ``axis`` in the
+    body frame, default the surface's normal) is a state per strip (``inflow:<body>``) that
+    lags the axial momentum value for the strip's thrust ``T`` along ``axis``,
+    ``v_m = b / (V/2 + sqrt(V^2/4 + |b|))``, ``b = T / (2 rho A)``, ``V`` the climb speed of
+    the air through the disk, with Pitt & Peters' time constant ``8 r / (3 pi |U|)``
+    (``|U|`` the flow through the annulus, floored at ``floor`` m/s). Steady, it is the
+    blade-element momentum solution (no tip loss, no swirl); it starts there. Axial flight
+    only: an in-plane free stream (Glauert's forward flight) is not in it."""
+    swept: float = 2 * np.pi
+    axis: tuple | None = None
+    floor: float = 0.01
+
+    def problems(self) -> list[str]:
+        out = []
+        if not (np.isfinite(self.swept) and 0 < self.swept <= 2 * np.pi):
+            out.append(f"Inflow: swept must be an angle in (0, 2 pi] (rad), got {self.swept!r}")
+        if self.axis is not None and (np.shape(self.axis) != (3,) or not np.all(np.isfinite(self.axis))
+                                      or np.linalg.norm(self.axis) == 0):
+            out.append(f"Inflow: axis must be 3 finite numbers, not all zero, got {self.axis!r}")
+        if not (np.isfinite(self.floor) and self.floor > 0):
+            out.append(f"Inflow: floor must be a positive speed (m/s), got {self.floor!r}")
+        return out
 
 
 def _segment(X, A, B, r2):

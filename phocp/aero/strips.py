@@ -9,7 +9,7 @@ import numpy as np
 
 from .atmosphere import Air
 from .coefficients import Angle, DynamicStall, _Set
-from .inflow import LiftingLine
+from .inflow import Inflow, LiftingLine
 from .surface import Surface
 
 WAGNER = ((0.165, 0.0455), (0.335, 0.3))   # R. T. Jones' (A_i, b_i) of Wagner's function
@@ -24,7 +24,7 @@ class Part:
     added_mass: bool = False
     rotational: bool = False
     unsteady: bool = False
-    inflow: LiftingLine | None = None
+    inflow: LiftingLine | Inflow | None = None
     # what is not the plate: the set (and what describe() reads off it) and the switches
     options = ("coefficients", "static_stall_deg", "periodic_deg", "added_mass", "rotational", "unsteady",
                "inflow")
@@ -38,9 +38,11 @@ class Part:
                        f"Wang(), ThinAirfoil(...), Coefficients(cl=, cd=)), got {self.coefficients!r}")
         else:
             out += [f"{what}: {p}" for p in self.coefficients.problems()]
-        if self.inflow is not None:
+        if isinstance(self.inflow, Inflow):
+            out += [f"{what}: {p}" for p in self.inflow.problems()]
+        elif self.inflow is not None:
             if not isinstance(self.inflow, LiftingLine):
-                out.append(f"{what}: inflow must be aero.LiftingLine() or None, got {self.inflow!r}")
+                out.append(f"{what}: inflow must be aero.LiftingLine(), aero.Inflow(...) or None, got {self.inflow!r}")
             else:
                 out += [f"{what}: {p}" for p in self.inflow.problems()]
                 if not self.unsteady:
@@ -77,13 +79,16 @@ def _strips_of(fn, values) -> list | str:
 
 
 # -- the port --------------------------------------------------------------------------------
-def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, stall=None, Td_c=None) -> dict:
+def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, stall=None, Td_c=None,
+                 inflow=None) -> dict:
     """The air's wrench on the body (body frame, about its origin) from ``part`` at time t,
     orientation ``R_0_c`` and body twist ``T_c = (omega, v)``; ``lag`` the (2 strips) lag
     states of the unsteady option; ``induced``: the lifting line's ``(w_quarter, w_three_quarter)``
     (n x 3, body frame, :mod:`phocp.aero.inflow`), added to the air at the strips; ``stall``
     the strips' separation states and ``Td_c`` the body's twist rate, for a
-    :class:`DynamicStall` set (``"stall_rate"`` and ``"stall_start"`` are then returned). Returns ``{"wrench", "circulation" (quasi-steady, per
+    :class:`DynamicStall` set (``"stall_rate"`` and ``"stall_start"`` are then returned);
+    ``inflow`` the strips' induced velocities of an :class:`Inflow` (``"inflow_rate"``,
+    ``"inflow_start"``). Returns ``{"wrench", "circulation" (quasi-steady, per
     strip), "lag_rate" (or None), "angle" (the full angle of attack per strip, rad)}``.
 
     Strip k sits at its quarter-chord point ``r_k`` with its chord and normal directions
@@ -107,6 +112,9 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, st
     u_c, u_n = along_strips(E_c), along_strips(E_n)
     eps2 = float(air.eps) ** 2
     omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
+    if inflow is not None:   # blade-element momentum: the air through the annulus, along -axis
+        n_a = _inflow_axis(part)
+        u_c, u_n = u_c - inflow * ca.DM(E_c @ n_a), u_n - inflow * ca.DM(E_n @ n_a)
     seen_c, seen_n = u_c, u_n
     if induced is not None:   # the lifting line: its circulation at 3/4 chord, its force at 1/4
         w_q, w_x = induced
@@ -146,7 +154,33 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, st
     if cm:   # a couple per strip, about the span: turning the leading edge toward the normal
         M = M + ca.DM(np.cross(e_c, e_n)) * ca.dot(ca.DM(0.5 * rho * ds * chord ** 2), cm[0] * q2)
     out["wrench"] = ca.vertcat(M, F)
+    if inflow is not None:
+        out.update(_momentum(part, air, a, r, E_c, E_n, normal, along, inflow))
     return out
+
+
+def _inflow_axis(part: Part) -> np.ndarray:
+    (_, _, e_n), _ = part.surface.frame()
+    axis = e_n if part.inflow.axis is None else np.asarray(part.inflow.axis, float)
+    return axis / np.linalg.norm(axis)
+
+
+def _momentum(part: Part, air: Air, a, r, E_c, E_n, normal, along, v) -> dict:
+    """The induced velocities' rate and steady start (:class:`Inflow`): each strip's thrust
+    along the axis against the momentum of its annulus."""
+    s, n_a = part.surface, _inflow_axis(part)
+    (e_s, _, _), _ = s.frame()
+    radial = e_s - (e_s @ n_a) * n_a                           # the span, in the disk's plane
+    radius = np.abs(r @ (radial / np.linalg.norm(radial)))    # the strip's radial station
+    area = part.inflow.swept * radius * s.span / s.strips
+    thrust = normal * ca.DM(E_n @ n_a) + along * ca.DM(E_c @ n_a)
+    b = thrust / ca.DM(2 * float(air.density) * area)
+    climb = -ca.dot(a, ca.DM(n_a))                            # the air's speed through the disk, down
+    half = 0.5 * climb
+    floor2 = part.inflow.floor ** 2
+    target = b / (half + ca.sqrt(half * half + ca.sqrt(b * b + floor2 ** 2)))
+    through = ca.sqrt((climb + v) ** 2 + floor2)
+    return {"inflow_rate": (target - v) * through / ca.DM(8 * radius / (3 * np.pi)), "inflow_start": target}
 
 
 def _stall(part: Part, air: Air, t, R, T_c, Td_c, r, E_c, E_n, u_c, u_n, angle: Angle, q, w, eps2) -> dict:

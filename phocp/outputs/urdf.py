@@ -671,6 +671,10 @@ def _write_air(robot: ET.Element, model: Model, shift: dict) -> list[str]:
         if callable(part.surface.twist):
             dropped.append(f"model.surfaces[{k}] on body {part.body!r} (its twist is a function)")
             continue
+        if isinstance(part.inflow, aero.Inflow):
+            dropped.append(f"model.surfaces[{k}] on body {part.body!r} (its blade-element inflow is not "
+                           f"written yet)")
+            continue
         root = np.asarray(part.surface.root, float) + shift[part.body]
         el = ET.SubElement(robot, "phocp:surface", body=part.body,
                            **{o: str(getattr(part, o)).lower() for o in _OPTIONS},

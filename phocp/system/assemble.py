@@ -503,7 +503,7 @@ def _lifting_line(links: list[Link], motion: _Motion, parts: dict, v: _Vars, air
     for i, plist in parts.items():
         R, p = motion.H0w[i][0:3, 0:3], motion.H0w[i][0:3, 3]
         for k, part in enumerate(plist):
-            if part.inflow is None:
+            if not isinstance(part.inflow, _aero.LiftingLine):
                 continue
             name = links[i].name
             label = f"lag:{name}.{k}" if len(plist) > 1 else f"lag:{name}"
@@ -807,7 +807,15 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
         if isinstance(part.coefficients, _aero.DynamicStall):
             stall_label = "stall" + label[3:]
             stall = v.state(stall_label, part.surface.strips, 0.0)
-        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, lag, air["induced"].get((body, k)), stall, Td_c)
+        inflow = None
+        if isinstance(part.inflow, _aero.Inflow):
+            inflow_label = "inflow" + label[3:]
+            inflow = v.state(inflow_label, part.surface.strips, 0.0)
+        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, lag, air["induced"].get((body, k)), stall, Td_c,
+                                  inflow)
+        if inflow is not None:
+            v.rates[inflow_label] = port["inflow_rate"]
+            air["lag"].append((inflow_label, port["inflow_start"]))
         if stall is not None:
             v.rates[stall_label] = port["stall_rate"]
             air["lag"].append((stall_label, port["stall_start"]))
