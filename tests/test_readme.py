@@ -22,7 +22,7 @@ def _commands(block: str) -> list[str]:
 
 def test_the_quickstart_is_two_commands_and_ci_runs_the_second():
     quick = re.search(r"## Quickstart\n(.*?)\n## ", README, re.S).group(1)
-    blocks = re.findall(r"```bash\n(.*?)```", quick.split("### ")[0], re.S)
+    blocks = re.findall(r"```bash\n(.*?)```", quick, re.S)   # the whole section: one block, two commands
     assert len(blocks) == 1
     install_run, install_test = _commands(blocks[0])          # exactly two
     assert install_run.startswith("pip install -e . && phocp run ")
