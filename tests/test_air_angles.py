@@ -189,7 +189,7 @@ def test_a_table_flies_as_its_formula_in_simulation():
         m.testbed(free=())
         res = ph.simulate(m, 0.5, 0.01, rtol=1e-10)
         P = res.aero_power("plate")
-        moved = np.abs(res.energy()["total"]).max() + np.sum(0.5 * (np.abs(P[1:]) + np.abs(P[:-1])) * np.diff(res.t))
+        moved = energy_moved(res, P)
         assert np.abs(res.energy_balance()).max() < 1e-9 * moved and np.abs(P).max() > 0
         runs.append(res["q/plate"])
     assert np.ptp(runs[0]) > 0.05                       # it moves: the air does something
@@ -207,6 +207,12 @@ def test_the_ocp_gradient_of_a_table_is_its_finite_difference():
     problem = ocp.Problem(m, controls=["plate"], horizon=0.4)
     problem.bounds("plate", q=(-1.0, 1.0)).minimize(ocp.EffortSquared())
     assert_jacobian_is_finite_difference(problem.transcribe(ocp.DirectCollocation(N=3, degree=2)))
+
+
+def energy_moved(res, P) -> float:
+    """What an energy balance with the air is measured against: the largest energy plus the
+    work the air moved in and out (the integral of |P|, trapezoids on the samples)."""
+    return float(np.abs(res.energy()["total"]).max() + np.sum(0.5 * (np.abs(P[1:]) + np.abs(P[:-1])) * np.diff(res.t)))
 
 
 def assert_jacobian_is_finite_difference(tr, h=1e-6, seed=0):

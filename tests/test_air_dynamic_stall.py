@@ -17,7 +17,7 @@ import pytest
 
 import phocp as ph
 from phocp import aero, inertia, ocp, profiles
-from test_air_angles import assert_jacobian_is_finite_difference
+from test_air_angles import assert_jacobian_is_finite_difference, energy_moved
 
 RHO, U, C, SPAN = 1.2, 10.0, 0.2, 1.0
 STATIC = aero.ThinAirfoil(None, cd0=0.01, stall_deg=15.0)
@@ -60,7 +60,7 @@ def test_at_k_0_1_the_lift_overshoots_and_loops():
     area = abs(np.sum(0.5 * (CL[1:] + CL[:-1]) * np.diff(alpha)))      # the loop's, in deg
     assert area > 1.0
     P = res.aero_power("plate")
-    moved = np.abs(res.energy()["total"]).max() + np.sum(0.5 * (np.abs(P[1:]) + np.abs(P[:-1])) * np.diff(res.t))
+    moved = energy_moved(res, P)
     assert np.abs(res.energy_balance()).max() < 1e-8 * moved + 10 * 1e-11    # 10 rtol and 10 atol
 
 

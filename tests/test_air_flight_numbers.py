@@ -94,3 +94,33 @@ def test_a_saved_run_with_a_chord_function_keeps_its_numbers(tmp_path):
     assert flight_numbers(back) == pytest.approx(flight_numbers(res), rel=1e-12, nan_ok=True)
     assert [ln for ln in back.summary().splitlines() if "flight" in ln] == \
         [ln for ln in res.summary().splitlines() if "flight" in ln]
+
+
+def test_the_stalled_time_is_continuous_in_the_angles():
+    """The stalled share places a crossing between samples by linear interpolation: an angle
+    rising linearly through the stall at 30 % of a run is stalled for 70 % of it, whatever the
+    sampling; a round-off change of the angle moves it by round-off (a count of samples
+    would jump by a whole sample)."""
+    from phocp.results.flight import _time_past
+    for n in (2, 3, 11):
+        t = np.linspace(0.0, 1.0, n)
+        assert np.isclose(_time_past((t - 0.3)[:, None], t)[0], 0.7, rtol=1e-12)
+    t = np.linspace(0.0, 1.0, 11)
+    d = np.sin(2 * np.pi * t)[:, None] - 0.2
+    assert abs(_time_past(d + 1e-13, t)[0] - _time_past(d, t)[0]) < 1e-11
+
+
+def test_a_saved_motion_gives_its_flight_numbers(tmp_path):
+    """What a problem saves (report.MOTION_KINDS: poses, no twists, no air power) still gives
+    the flight's numbers and its summary line: the airspeed from the position's rate (a
+    steady glide: exact), the air power unknown (None), the rest as from the full run."""
+    from phocp.outputs import report
+    sys = ph.assemble(glider.build())
+    p = glider.trim(sys, 10.0)
+    res = ph.simulate(sys, 1.0, dt=0.01, x0=p["x"], inputs=HOLD, rtol=1e-10, atol=1e-12)
+    back = ph.load_result(res.subset(report.MOTION_KINDS).save(tmp_path / "glide"))
+    full, saved = flight_numbers(res), flight_numbers(back)
+    assert np.isclose(saved["speed_m_s"], full["speed_m_s"], rtol=1e-9) and saved["air_power_W"] is None
+    for k in ("span_m", "wing_area_m2", "lift_over_weight", "stalled_fraction"):
+        assert np.isclose(saved[k], full[k], rtol=1e-12), k
+    assert any(ln.startswith("  flight:") for ln in back.summary().splitlines())

@@ -1,4 +1,7 @@
 """The lifting line (phocp.aero.inflow) against vortex-lattice figures and Prandtl's ideal.
+The lattice figures (4.04-4.07, 4.3-4.5, -0.41) are those measured with vortex-lattice and
+unsteady-lattice codes when issue 25 was filed; they were not rerun here and come from no
+paper: unverified. Prandtl's elliptic e = 1 is exact.
 
 A wing of 2D thin-airfoil sections (ThinAirfoil(None): slope 2 pi, no drag) held in a
 10 m/s stream, with unsteady=True and inflow=LiftingLine(), starts at the steady lifting
@@ -24,7 +27,7 @@ import pytest
 
 import phocp as ph
 from phocp import aero, inertia, ocp, profiles
-from test_air_angles import assert_jacobian_is_finite_difference
+from test_air_angles import assert_jacobian_is_finite_difference, energy_moved
 
 RHO, U = 1.2, 10.0
 
@@ -79,7 +82,7 @@ def test_roll_damping_of_the_aspect_ratio_5_wing_and_its_energy():
     assert np.allclose(C_lp, C_lp[0], rtol=1e-6)                           # it starts steady and stays
     assert abs(C_lp[0] / -0.41 - 1) < 0.15, C_lp[0]
     P = res.aero_power("wing")
-    moved = np.abs(res.energy()["total"]).max() + np.sum(0.5 * (np.abs(P[1:]) + np.abs(P[:-1])) * np.diff(res.t))
+    moved = energy_moved(res, P)
     assert np.abs(res.energy_balance()).max() < 1e-8 * moved and P.max() < 0   # rolling works the air
 
 

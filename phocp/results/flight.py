@@ -8,20 +8,23 @@
   axis (the tips' spread); ``wing_area_m2``: their planform area; ``aspect_ratio``:
   ``span^2 / area``; ``wing_loading_N_m2``: weight over that area. The wings are the
   surfaces on the bodies ``wings`` names (default: every surface, tail included).
-- ``speed_m_s``: the parent's mean airspeed (its velocity less the wind), None where the wind
-  is a function of time; ``frequency_Hz``: the wingbeat's, the fundamental of the joints'
+- ``speed_m_s``: the parent's mean airspeed (its velocity less the wind; from its position's
+  rate where the result keeps poses but no twists, as a saved motion does), None where the
+  wind is a function of time; ``frequency_Hz``: the wingbeat's, the fundamental of the joints'
   motion (:func:`beat_period`).
 - ``tip_strouhal``: ``f A / U``, A the largest peak-to-peak vertical excursion of a wing's
   tip relative to the parent's origin (world z); ``reduced_frequency``: ``pi f c / U``, c the
   wings' mean chord (area over summed span); both None in hover (U below 0.1 m/s).
-- ``stalled_fraction``: the share of the wings' strip-time (strips weighted by area, samples
-  equally) whose angle of attack is past its set's static stall angle (where C_L peaks over
+- ``stalled_fraction``: the share of the wings' strip-time (strips weighted by area, the
+  crossings between samples placed by linear interpolation) whose angle of attack is past
+  its set's static stall angle (where C_L peaks over
   0-90 deg; for the flat plate's 180-degree periodic sets the angle is folded to the front);
   None where the result does not hold the strips' angles (``aero_angle/<body>``) or its
   description the sets' stall angles (a result saved by an earlier phocp).
 - ``air_power_W``: the mean power every surface's body gives to the air (minus the air's
   power on them: positive when the flier works the air; an external wrench such as a body's
-  drag is not a surface and not counted); ``electrical_power_W``: the motors' mean
+  drag is not a surface and not counted; None where the result has no ``aero_power``, as a
+  saved motion has not); ``electrical_power_W``: the motors' mean
   electrical input, where there are motors.
 - ``lift_over_weight``: the air's mean vertical force on every surface over the weight.
 """
@@ -114,15 +117,16 @@ def flight_numbers(result, wings=None) -> dict:
         if p["periodic_deg"] == 180:
             a = np.minimum(np.abs(a), 180 - np.abs(a))
         strip_area = s.chords() * s.span / s.strips
-        stalled += float(np.sum((np.abs(a) > p["static_stall_deg"]) * strip_area))
-        weights += float(strip_area.sum()) * len(t)
+        stalled += float(_time_past(np.abs(a) - p["static_stall_deg"], t) @ strip_area)
+        weights += float(strip_area.sum()) * (t[-1] - t[0])
     span = float(max(ys) - min(ys))
     speed = _airspeed(result, root, desc)
     period = beat_period(result)
     f = None if period is None else 1.0 / period
     moving = speed is not None and speed > HOVER_SPEED and f is not None
     excursion = max(float(np.ptp(z)) for z in tips)
-    air = sum(-np.asarray(result.aero_power(b), float) for b in sorted(known))
+    powers = [f"aero_power/{b}" in result.data for b in known]
+    air = sum(-np.asarray(result.aero_power(b), float) for b in sorted(known)) if all(powers) else None
     motors = sorted({k.split("/")[1] for k in result.data if k.startswith("motor/") and k.endswith("/electrical_work")})
     electrical = sum((result[f"motor/{m}/electrical_work"][-1] - result[f"motor/{m}/electrical_work"][0])
                      for m in motors) / (t[-1] - t[0]) if motors else None
@@ -132,7 +136,7 @@ def flight_numbers(result, wings=None) -> dict:
             "tip_strouhal": f * excursion / speed if moving else None,
             "reduced_frequency": np.pi * f * (area / span_sum) / speed if moving else None,
             "stalled_fraction": stalled / weights if has_angles else None,
-            "air_power_W": float(np.sum(0.5 * (air[1:] + air[:-1]) * np.diff(t)) / (t[-1] - t[0])),
+            "air_power_W": None if air is None else float(np.sum(0.5 * (air[1:] + air[:-1]) * np.diff(t)) / (t[-1] - t[0])),
             "electrical_power_W": None if electrical is None else float(electrical),
             "lift_over_weight": float(result["air_force"][:, 2].mean() / weight) if weight else None}
 
@@ -152,10 +156,25 @@ def flight_lines(result) -> list[str]:
             f"{show(n['lift_over_weight'], '.3g')} of the weight"]
 
 
+def _time_past(d: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Per column of ``d`` (samples x strips), the time it is positive, its crossings placed by
+    linear interpolation between samples: continuous in the data, so round-off in an angle
+    near the stall moves the stalled share by round-off, not by a whole sample."""
+    d0, d1, dt = d[:-1], d[1:], np.diff(t)[:, None]
+    both = (d0 > 0) & (d1 > 0)
+    one = (d0 > 0) != (d1 > 0)
+    share = np.where(one, np.maximum(d0, d1) / np.where(one, np.abs(d0) + np.abs(d1), 1.0), 0.0)
+    return np.sum(dt * (both + share), axis=0)
+
+
 def _airspeed(result, root: str, desc: dict) -> float | None:
     wind = (desc.get("air") or {}).get("wind")
     if not isinstance(wind, list):
         return None
-    H, T = result.pose(root), result.twist(root)
-    v = np.einsum("nij,nj->ni", H[:, :3, :3], T[:, 3:6]) - np.asarray(wind, float)
+    H = result.pose(root)
+    if f"twist/{root}" in result.data:
+        v = np.einsum("nij,nj->ni", H[:, :3, :3], result.twist(root)[:, 3:6])
+    else:   # a saved motion keeps poses, not twists: the position's rate, second order
+        v = np.gradient(H[:, :3, 3], np.asarray(result.t, float), axis=0)
+    v = v - np.asarray(wind, float)
     return float(np.linalg.norm(v, axis=1).mean())
