@@ -29,6 +29,14 @@ class Part:
     options = ("coefficients", "static_stall_deg", "periodic_deg", "added_mass", "rotational", "unsteady",
                "inflow")
 
+    def states(self) -> dict:
+        """The part's own states by kind and size: the lag's two per strip (``unsteady``), a
+        :class:`DynamicStall`'s separation and an :class:`Inflow`'s induced velocity, one per strip."""
+        n = self.surface.strips
+        return {kind: size for kind, size, used in (
+            ("lag", 2 * n, self.unsteady), ("stall", n, isinstance(self.coefficients, DynamicStall)),
+            ("inflow", n, isinstance(self.inflow, Inflow))) if used}
+
     def problems(self) -> list[str]:
         what = f"aero surface on {self.body!r}"
         out = [f"{what}: {p}" for p in self.surface.problems()] if isinstance(self.surface, Surface) \
@@ -79,17 +87,16 @@ def _strips_of(fn, values) -> list | str:
 
 
 # -- the port --------------------------------------------------------------------------------
-def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, stall=None, Td_c=None,
-                 inflow=None) -> dict:
+def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, states=None, induced=None, Td_c=None) -> dict:
     """The air's wrench on the body (body frame, about its origin) from ``part`` at time t,
-    orientation ``R_0_c`` and body twist ``T_c = (omega, v)``; ``lag`` the (2 strips) lag
-    states of the unsteady option; ``induced``: the lifting line's ``(w_quarter, w_three_quarter)``
-    (n x 3, body frame, :mod:`phocp.aero.inflow`), added to the air at the strips; ``stall``
-    the strips' separation states and ``Td_c`` the body's twist rate, for a
-    :class:`DynamicStall` set (``"stall_rate"`` and ``"stall_start"`` are then returned);
-    ``inflow`` the strips' induced velocities of an :class:`Inflow` (``"inflow_rate"``,
-    ``"inflow_start"``). Returns ``{"wrench", "circulation" (quasi-steady, per
-    strip), "lag_rate" (or None), "angle" (the full angle of attack per strip, rad)}``.
+    orientation ``R_0_c`` and body twist ``T_c = (omega, v)``; ``states``: the part's own
+    states by kind (:meth:`Part.states`: ``lag``, the unsteady option's two per strip;
+    ``stall``, a :class:`DynamicStall`'s separation; ``inflow``, an :class:`Inflow`'s induced
+    velocities), whose ``"rates"`` and steady ``"starts"`` come back by the same kinds;
+    ``induced``: the lifting line's ``(w_quarter, w_three_quarter)`` (n x 3, body frame,
+    :mod:`phocp.aero.inflow`), added to the air at the strips; ``Td_c`` the body's twist
+    rate (for a :class:`DynamicStall`). Returns ``{"wrench", "circulation" (quasi-steady, per
+    strip), "angle" (the full angle of attack per strip, rad), "rates", "starts"}``.
 
     Strip k sits at its quarter-chord point ``r_k`` with its chord and normal directions
     ``e_c,k``, ``e_n,k`` (the surface's, turned by the strip's twist; :meth:`Surface.points`,
@@ -112,6 +119,7 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, st
     u_c, u_n = along_strips(E_c), along_strips(E_n)
     eps2 = float(air.eps) ** 2
     omega_s = ca.dot(w, ca.DM(np.cross(e_c, e_n)))
+    inflow = (states or {}).get("inflow")
     if inflow is not None:   # blade-element momentum: the air through the annulus, along -axis
         n_a = _inflow_axis(part)
         u_c, u_n = u_c - inflow * ca.DM(E_c @ n_a), u_n - inflow * ca.DM(E_n @ n_a)
@@ -124,23 +132,26 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, st
     # unsteady: the circulation follows the air at the three-quarter chord, the pitch rate's
     # share in it (Theodorsen's circulatory lift), and all of it lags (Wagner)
     angle, q_seen, _ = _angle(seen_c, seen_n + ca.DM(0.5 * chord) * omega_s if part.unsteady else seen_n, eps2)
-    out = {}
+    out = {"rates": {}, "starts": {}}
     if isinstance(part.coefficients, DynamicStall):
-        cl, cd = part.coefficients(angle, stall)
-        out.update(_stall(part, air, t, R_0_c, T_c, Td_c, r, E_c, E_n, seen_c, seen_n, angle, q_seen, stall, eps2))
+        cl, cd = part.coefficients(angle, states["stall"])
+        out["rates"]["stall"], out["starts"]["stall"] = _stall(part, air, t, R_0_c, T_c, Td_c, r, E_c, E_n, seen_c,
+                                                               seen_n, angle, q_seen, states["stall"], eps2)
         cm = []
     else:
         cl, cd, *cm = part.coefficients(angle)
     circulation = 0.5 * cl * q_seen * ca.DM(chord)           # Gamma_qs per strip (m^2/s)
-    out.update({"circulation": circulation, "lag_rate": None, "angle": angle.full})
+    out.update({"circulation": circulation, "angle": angle.full})
     if part.unsteady:
+        lag = states["lag"]
         y = ca.reshape(lag, n, 2)                            # column i: lag state i of every strip
         gamma = (1 - sum(A for A, _ in WAGNER)) * circulation
         rates = []
         for i, (A, b) in enumerate(WAGNER):
             gamma = gamma + A * y[:, i]
             rates.append((2 * q / ca.DM(chord)) * b * (circulation - y[:, i]))
-        out["lag_rate"] = ca.vertcat(*rates)
+        out["rates"]["lag"] = ca.vertcat(*rates)
+        out["starts"]["lag"] = ca.vertcat(circulation, circulation)   # a steady start
         lift = rho * ds * gamma                              # times (u_n e_c - u_c e_n)
     else:
         lift = cl * q * ca.DM(0.5 * rho * ds * chord)
@@ -155,7 +166,7 @@ def strip_wrench(air: Air, part: Part, t, R_0_c, T_c, lag=None, induced=None, st
         M = M + ca.DM(np.cross(e_c, e_n)) * ca.dot(ca.DM(0.5 * rho * ds * chord ** 2), cm[0] * q2)
     out["wrench"] = ca.vertcat(M, F)
     if inflow is not None:
-        out.update(_momentum(part, air, a, r, E_c, E_n, normal, along, inflow))
+        out["rates"]["inflow"], out["starts"]["inflow"] = _momentum(part, air, a, r, E_c, E_n, normal, along, inflow)
     return out
 
 
@@ -165,7 +176,7 @@ def _inflow_axis(part: Part) -> np.ndarray:
     return axis / np.linalg.norm(axis)
 
 
-def _momentum(part: Part, air: Air, a, r, E_c, E_n, normal, along, v) -> dict:
+def _momentum(part: Part, air: Air, a, r, E_c, E_n, normal, along, v) -> tuple:
     """The induced velocities' rate and steady start (:class:`Inflow`): each strip's thrust
     along the axis against the momentum of its annulus."""
     s, n_a = part.surface, _inflow_axis(part)
@@ -180,10 +191,10 @@ def _momentum(part: Part, air: Air, a, r, E_c, E_n, normal, along, v) -> dict:
     floor2 = part.inflow.floor ** 2
     target = b / (half + ca.sqrt(half * half + ca.sqrt(b * b + floor2 ** 2)))
     through = ca.sqrt((climb + v) ** 2 + floor2)
-    return {"inflow_rate": (target - v) * through / ca.DM(8 * radius / (3 * np.pi)), "inflow_start": target}
+    return (target - v) * through / ca.DM(8 * radius / (3 * np.pi)), target
 
 
-def _stall(part: Part, air: Air, t, R, T_c, Td_c, r, E_c, E_n, u_c, u_n, angle: Angle, q, w, eps2) -> dict:
+def _stall(part: Part, air: Air, t, R, T_c, Td_c, r, E_c, E_n, u_c, u_n, angle: Angle, q, w, eps2) -> tuple:
     """The separation's rate ``(w_static(a - tau_2 c/q da/dt) - w) q / (tau_1 c)`` per strip
     (:class:`DynamicStall`) and its steady start ``w_static(a)``. ``da/dt`` from the rate of
     the strip's relative air: ``d/dt (R^T w_air - v - omega x r) = R^T w_air' - omega x R^T w_air
@@ -201,8 +212,7 @@ def _stall(part: Part, air: Air, t, R, T_c, Td_c, r, E_c, E_n, u_c, u_n, angle: 
     rate = (u_n * uc_dot - u_c * un_dot) / (u_c * u_c + u_n * u_n + eps2)
     delay = 2 * ds.tau2 * chord / q * rate                    # twice the angle's delay
     late = Angle(None, angle.cos2 * ca.cos(delay) + angle.sin2 * ca.sin(delay), None)
-    return {"stall_rate": (q / (ds.tau1 * chord)) * (ds.static.separation(late) - w),
-            "stall_start": ds.static.separation(angle)}
+    return (q / (ds.tau1 * chord)) * (ds.static.separation(late) - w), ds.static.separation(angle)
 
 
 def _angle(u_c, u_n, eps2: float) -> tuple:

@@ -506,7 +506,7 @@ def _lifting_line(links: list[Link], motion: _Motion, parts: dict, v: _Vars, air
             if not isinstance(part.inflow, _aero.LiftingLine):
                 continue
             name = links[i].name
-            label = f"lag:{name}.{k}" if len(plist) > 1 else f"lag:{name}"
+            label = f"lag:{name}.{k}" if len(plist) > 1 else f"lag:{name}"   # as _air_port names it
             s, n = part.surface, part.surface.strips
             lag = air["lag_of"][(name, k)] = v.state(label, 2 * n, 0.0)
             y = ca.reshape(lag, n, 2)
@@ -800,28 +800,14 @@ def _air_port(atmosphere, parts, body: str, t, H_0_c, T_c, Td_c, M_a, v: _Vars, 
     R = H_0_c[0:3, 0:3]
     W, angles = ca.SX.zeros(6), []
     for k, part in enumerate(parts):
-        lag, label = air["lag_of"].get((body, k)), f"lag:{body}.{k}" if len(parts) > 1 else f"lag:{body}"
-        if part.unsteady and lag is None:
-            lag = v.state(label, 2 * part.surface.strips, 0.0)
-        stall = None
-        if isinstance(part.coefficients, _aero.DynamicStall):
-            stall_label = "stall" + label[3:]
-            stall = v.state(stall_label, part.surface.strips, 0.0)
-        inflow = None
-        if isinstance(part.inflow, _aero.Inflow):
-            inflow_label = "inflow" + label[3:]
-            inflow = v.state(inflow_label, part.surface.strips, 0.0)
-        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, lag, air["induced"].get((body, k)), stall, Td_c,
-                                  inflow)
-        if inflow is not None:
-            v.rates[inflow_label] = port["inflow_rate"]
-            air["lag"].append((inflow_label, port["inflow_start"]))
-        if stall is not None:
-            v.rates[stall_label] = port["stall_rate"]
-            air["lag"].append((stall_label, port["stall_start"]))
-        if part.unsteady:
-            v.rates[label] = port["lag_rate"]
-            air["lag"].append((label, ca.vertcat(port["circulation"], port["circulation"])))
+        # the part's own states (lag, stall, inflow), made here unless the lifting line made its lag
+        name = f"{body}.{k}" if len(parts) > 1 else body
+        states = {kind: air["lag_of"][(body, k)] if kind == "lag" and (body, k) in air["lag_of"]
+                  else v.state(f"{kind}:{name}", size, 0.0) for kind, size in part.states().items()}
+        port = _aero.strip_wrench(atmosphere, part, t, R, T_c, states, air["induced"].get((body, k)), Td_c)
+        for kind in states:   # each starts steady: at its rate's zero for the start state
+            v.rates[f"{kind}:{name}"] = port["rates"][kind]
+            air["lag"].append((f"{kind}:{name}", port["starts"][kind]))
         W += port["wrench"]
         angles.append(port["angle"])
     total = W
