@@ -18,7 +18,7 @@ LAYERS = [
     ("results", ["results.flight", "results.result", "results.split", "results"]),
     ("simulation", ["simulation.simulate", "simulation"]),
     ("ocp", ["ocp.collocation", "ocp.problem", "ocp.handover", "ocp.signals", "ocp.context", "ocp.scaling",
-             "ocp.nlp", "ocp.solution", "ocp.transcription", "ocp.refine", "ocp.mpc", "ocp.outcome", "ocp"]),
+             "ocp.nlp", "ocp.solution", "ocp.transcription", "ocp.refine", "ocp.stagewise", "ocp.mpc", "ocp.outcome", "ocp"]),
     ("stability", ["stability.floquet", "stability.lqr", "stability.linear_mpc", "stability"]),
     ("outputs", ["outputs.viz", "outputs.viewer", "outputs.urdf", "outputs.report", "outputs.sweep",
                  "outputs.cli", "outputs"]),

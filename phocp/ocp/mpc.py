@@ -43,7 +43,13 @@ run): on the falling cat of the tests (336 variables) 2.3 ms with proxqp (1.8 ms
 exact Hessian) against 6.5 ms for IPOPT re-solving the window warm; on bat_turn's NLP
 (N = 10, 1237 variables) the linearisation and projection take 3-9 ms, but the convex QP
 takes proxqp 1.4 s and IPOPT on the QP 0.09-0.11 s, against 56-71 ms for IPOPT re-solving
-the moved problem warm: far from a 20 ms step.
+the moved problem warm. Made stage-wise for hpipm (``Rti("hpipm")``,
+``benchmarks/stagewise.py``, results/benchmarks/stagewise.json) the step takes 31 ms at
+N = 10 (its QP 28 ms: 13-14 interior-point iterations on stages of 47 states and 42
+controls) and 189 ms at bat_turn's N = 40 (4897 variables; 18-20 iterations), half of
+IPOPT's warm re-solve in the same run (57 ms and 377 ms): the 20 ms goal is not reached,
+each iteration being the Riccati factorisation of those 89-wide stages. The exact Hessian
+does not help: hpipm fails on it (its reduced Hessian is indefinite off the optimum).
 
 Window k starts at the model's time k h: the NLP's one parameter, its time offset
 (:meth:`Transcription.rebound`), moves the prescribed drives (a flap) and any signal of
@@ -73,6 +79,7 @@ from .handover import hand_over
 from .nlp import BlockNLP, block_derivatives
 from .problem import FreeTime, Problem, ProblemError
 from .solution import OptimizationError, Solution
+from .stagewise import StageQp
 from .transcription import Ipopt, Transcription
 
 __all__ = ["Rti", "ClosedLoop", "mpc", "shrinking", "pinned", "RtiQp", "shift", "blocks", "convexify"]
@@ -95,7 +102,10 @@ HESSIANS = ("project", "mirror", "exact", "objective")
 class Rti:
     """Settings of a real-time iteration: the QP solver ``qp`` (a CasADi conic: "proxqp",
     which solved every QP of ``benchmarks/mpc.py``'s arm loop and bat_turn's projected QP;
-    "qrqp", "qpoases", "osqp", "ipqp", "highs", "daqp", or "nlpsol": IPOPT on the QP), the
+    "hpipm", the Riccati interior-point solver on the QP made stage-wise
+    (:mod:`phocp.ocp.stagewise`; Legendre roots), which a long window wants: bat_turn's QP
+    at N = 10 in 27 ms against proxqp's 1.4 s; "qrqp", "qpoases", "osqp", "ipqp", "highs",
+    "daqp", or "nlpsol": IPOPT on the QP), the
     ``hessian`` of the QP, a ``regularization`` added to its diagonal, and further solver
     ``options`` as ``((name, value), ...)``. The NLP's Hessian of the Lagrangian is a sum of
     parts (:mod:`phocp.ocp.nlp`): the objective's constant quadratic form and one Hessian per
@@ -199,7 +209,8 @@ def convexify(H: np.ndarray, how: str = "project") -> np.ndarray:
 class _Projected:
     """The Hessian of the Lagrangian of a :class:`BlockNLP` (lam_f = 1) with every part
     made positive semidefinite (:func:`_project`, ``how``): the objective's constant
-    quadratic form ``Q`` (once) and, at each point, the Hessian of every block instance
+    quadratic form ``Q`` (once, where it is not PSD: a jerk form is, and keeps its own
+    sparsity, which couples only neighbouring intervals) and, at each point, the Hessian of every block instance
     (``omega_m . fn(p, v_m)``: in a collocation NLP the dynamics, slacks and objective
     terms at one collocation point), split into the connected components of its local
     pattern; instances of a block are projected together. Their sum is the QP's Hessian,
@@ -225,8 +236,14 @@ class _Projected:
                 cols.append(np.tile(idx, (1, len(comp))).ravel())
             at += len(hr) * b.M
         Q, self.q_values = sp.csr_matrix(nlp.Q), []
-        for i in blocks(Q):                                                # the constant part, projected once
-            self.q_values.append(_project(Q[i][:, i].toarray()[None], how)[0].ravel())
+        for i in blocks(Q):                     # the constant part, projected once where it is not PSD
+            Qi = Q[i][:, i].toarray()
+            eig = np.linalg.eigvalsh(Qi)
+            if eig.min() >= -1e-12 * np.abs(eig).max():   # PSD (a jerk form): kept, its own sparsity
+                Bs = sp.coo_matrix(Q[i][:, i])
+                self.q_values.append(Bs.data), rows.append(i[Bs.row]), cols.append(i[Bs.col])
+                continue
+            self.q_values.append(_project(Qi[None], how)[0].ravel())
             rows.append(np.repeat(i, len(i))), cols.append(np.tile(i, len(i)))
         self.q_values = np.concatenate(self.q_values) if self.q_values else np.zeros(0)
         self.values = ca.Function("block_hessians", [W, P, lam], nlp._mapped(fhs, W, omegas, P) or [ca.MX(0, 1)])
@@ -282,8 +299,14 @@ class RtiQp:
         self._into = self._positions(part)
         self._diag = self._positions(ca.Sparsity.diag(n)) if settings.regularization > 0 else None
         sp_a = self.linearise.sparsity_out(1)
-        opts = dict(QUIET.get(settings.qp, {}), error_on_fail=False, **dict(settings.options))
-        self.solver = ca.conic("rti_qp", settings.qp, {"h": self.pattern, "a": sp_a}, opts)
+        if settings.qp == "hpipm":   # the QP made stage-wise for the Riccati solver
+            try:
+                self.solver = StageQp(tr, self.pattern, sp_a, dict(settings.options))
+            except ValueError as e:
+                raise ProblemError(tr.statement.model.name, [f"Rti qp 'hpipm': {e}"]) from None
+        else:
+            opts = dict(QUIET.get(settings.qp, {}), error_on_fail=False, **dict(settings.options))
+            self.solver = ca.conic("rti_qp", settings.qp, {"h": self.pattern, "a": sp_a}, opts)
         self.point = None
 
     def _positions(self, part: ca.Sparsity) -> np.ndarray:
@@ -321,11 +344,14 @@ class RtiQp:
                     lam_a0=self.lam_g)
         if lam_x is not None:
             args["lam_x0"] = lam_x
-        r = self.solver(**args)
-        st = self.solver.stats()
-        dw, lam_a, lam_x = (np.array(r[k]).ravel() for k in ("x", "lam_a", "lam_x"))
-        stats = {"success": bool(st.get("success", False)), "iterations": int(st.get("iter_count", -1)),
-                 "status": str(st.get("return_status", ""))}
+        if isinstance(self.solver, StageQp):
+            dw, lam_a, lam_x, stats = self.solver.solve(**args)
+        else:
+            r = self.solver(**args)
+            st = self.solver.stats()
+            dw, lam_a, lam_x = (np.array(r[k]).ravel() for k in ("x", "lam_a", "lam_x"))
+            stats = {"success": bool(st.get("success", False)), "iterations": int(st.get("iter_count", -1)),
+                     "status": str(st.get("return_status", ""))}
         if not (np.all(np.isfinite(dw)) and np.all(np.isfinite(lam_a)) and np.all(np.isfinite(lam_x))):
             stats["success"] = False   # no step: the prepared (shifted) plan is kept
             return self.w, self.lam_g, args.get("lam_x0", np.zeros_like(self.w)), stats
