@@ -7,7 +7,9 @@ IPOPT re-solve of the problem with its start moved by ``--dx`` (scaled), medians
 median step (linearisation + projection + QP), its parts, the QP's hpipm iterations and
 success, and after each step the distance (max, scaled) to IPOPT's moved optimum; in the
 same run one step's QP by IPOPT (``Rti("nlpsol")``: the QP as it is, not stage-wise) as the
-QP's baseline. Then bat_turn_mpc's setup (a 10 % heavier body) at N = 10 with the shrinking
+QP's baseline; and the NLP itself made stage-wise (``StageNlp``) solved cold by IPOPT and
+by fatrop (``--fatrop-iterations`` at most), against the original's cold IPOPT solve. Then
+bat_turn_mpc's setup (a 10 % heavier body) at N = 10 with the shrinking
 horizon re-planned by one hpipm step per sample: the final yaw miss against IPOPT's
 re-plans (benchmarks/mpc.py's ``bat_loop``).
 
@@ -31,13 +33,15 @@ import numpy as np  # noqa: E402
 
 from phocp import ocp  # noqa: E402
 from phocp.ocp.mpc import Rti, RtiQp  # noqa: E402
+from phocp.ocp.solution import initial_guess  # noqa: E402
+from phocp.ocp.stagewise import StageNlp  # noqa: E402
 
 
 def _median_ms(times) -> float:
     return 1e3 * float(np.median(times))
 
 
-def bat_row(N: int, dx: float, steps: int, repeats: int) -> dict:
+def bat_row(N: int, dx: float, steps: int, repeats: int, fatrop_iterations: int) -> dict:
     """bat_turn at N intervals: IPOPT cold and warm, then RTI steps by hpipm at the moved state."""
     import _bat
     import bat_turn
@@ -87,8 +91,34 @@ def bat_row(N: int, dx: float, steps: int, repeats: int) -> dict:
     ref.feedback(lbx, ubx, sol.lam_x)
     row["nlpsol_qp_ms"] = 1e3 * (time.perf_counter() - t)
     row["step_over_ipopt_warm"] = row["step_ms"] / row["ipopt_warm_ms"]
+    row["stagewise_nlp"] = cold_rows(tr, sol, fatrop_iterations)
     print(json.dumps(row), flush=True)
     return row
+
+
+def cold_rows(tr, sol, fatrop_iterations: int) -> dict:
+    """The NLP itself made stage-wise (StageNlp), solved cold from the hand profiles by IPOPT
+    and by fatrop (its iterations capped): time, iterations, status, objective against the
+    original NLP's optimum and the distance to it (max, scaled)."""
+    import _bat
+    t = time.perf_counter()
+    st = StageNlp(tr)
+    out = {"build_s": time.perf_counter() - t, "nx": st.plan.nx[1], "nu": st.plan.nu[1], "ng": st.plan.ng[1]}
+    y0 = st.lift(initial_guess(tr, _bat.hand_guess())[0] / tr.scale)
+    f_opt = sol.objective / tr.objective_scale
+    for name, opts in (("ipopt", {"ipopt.print_level": 0, "print_time": False}),
+                       ("fatrop", {"print_time": False, "fatrop": {"print_level": 0, "max_iter": fatrop_iterations}})):
+        S = st.solver(name, opts)
+        t = time.perf_counter()
+        r = S(x0=y0, lbx=st.lbx, ubx=st.ubx, lbg=st.lbg, ubg=st.ubg, p=[0.0])
+        wall = time.perf_counter() - t
+        stats = S.stats()
+        out[name] = {"ms": 1e3 * wall, "iterations": int(stats.get("iter_count", -1)), "success": bool(stats["success"]),
+                     "status": str(stats.get("return_status", "")), "objective_over_original": float(r["f"]) / f_opt,
+                     "distance_to_original": float(np.abs(st.unlift(np.array(r["x"]).ravel()) - sol.w / tr.scale).max()),
+                     "ms_per_iteration": 1e3 * wall / max(int(stats.get("iter_count", 1)), 1)}
+        print(name, out[name], flush=True)
+    return out
 
 
 def main(argv=None) -> dict:
@@ -97,10 +127,11 @@ def main(argv=None) -> dict:
     ap.add_argument("--dx", type=float, default=1e-3)
     ap.add_argument("--steps", type=int, default=5)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--fatrop-iterations", type=int, default=200)
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "benchmarks" / "stagewise.json")
     args = ap.parse_args(argv)
     out = {"casadi": ca.__version__, "python": platform.python_version(), "machine": platform.machine(),
-           "bat": [bat_row(N, args.dx, args.steps, args.repeats) for N in args.n],
+           "bat": [bat_row(N, args.dx, args.steps, args.repeats, args.fatrop_iterations) for N in args.n],
            "bat_loop": mpc_bench.bat_loop(10, Rti("hpipm", "project"))}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(out, indent=1))

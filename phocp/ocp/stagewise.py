@@ -26,10 +26,15 @@ lam_x)_V``). Every map is fixed by the patterns at construction: a step reads va
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
-__all__ = ["StageQp"]
+from .nlp import BlockNLP
+
+__all__ = ["StageQp", "StageNlp"]
 
 INF = {"inf": 1e6}   # what hpipm takes for an infinite bound: scaled variables are O(1); 1e8 (CasADi's default) stalled it
 _ROLES = {"state": 0, "control": 1, "eliminated": 2, "global": 3}
@@ -46,16 +51,8 @@ class StageQp:
 
     def __init__(self, tr, h_pattern: ca.Sparsity, a_pattern: ca.Sparsity, options: dict | None = None):
         L, N = tr.layout, tr.method.N
-        if tr.method.tableau.ends_on_root:
-            raise ValueError("hpipm's stage-wise QP needs roots inside the interval (Legendre): with Radau "
-                             "the last root's state is the next grid state")
         n, m = L.n_w, len(tr.lbg)
-        stage, role = np.full(n, -1), np.full(n, _ROLES["global"])
-        for k in range(N + 1):
-            stage[L.X[k]], role[L.X[k]] = k, _ROLES["state"]
-        for A, r in ((L.Xc, "eliminated"), (L.Zc, "eliminated"), (L.Uc, "control"), (L.Sc, "control")):
-            for k in range(N):
-                stage[A[k].ravel()], role[A[k].ravel()] = k, _ROLES[r]
+        stage, role = _stages(tr)
         kind = np.empty(m, object)
         for name, a, b in tr.groups:
             kind[a:b] = name
@@ -151,103 +148,18 @@ class _Form:
 
     # -- lifting: stages, gaps, carried and accumulated states -------------------------
     def _lift(self, zs, zr, N):
-        nz, Az = len(zs), self.az_sp
-        ar, ac = Az.get_triplet()
-        ar, ac = np.array(ar, int), np.array(ac, int)
-        nrow = Az.size1()
+        ar, ac = (np.array(v, int) for v in self.az_sp.get_triplet())
+        hr, hc = (np.array(v, int) for v in self.hz_sp.get_triplet())
+        plan = _Plan(zs, zr, N, ar, ac, hr, hc)
         glob = zr == _ROLES["global"]
-        row_stages = [sorted(set(zs[ac[(ar == r) & ~glob[ac]]])) for r in range(nrow)]
-        claimed, gap_of = {}, {}                                   # state var -> its gap row
-        for r, S in enumerate(row_stages):
-            if len(S) == 2 and S[1] == S[0] + 1:
-                nxt = ac[(ar == r) & (zs[ac] == S[1]) & ~glob[ac]]
-                if len(nxt) == 1 and zr[nxt[0]] == _ROLES["state"] and nxt[0] not in claimed:
-                    claimed[int(nxt[0])], gap_of[r] = r, int(nxt[0])
-        zr = zr.copy()
-        for i in np.flatnonzero((zr == _ROLES["state"]) & (zs > 0)):
-            if int(i) not in claimed:
-                zr[i] = _ROLES["control"]       # a grid state no gap reaches: a control of its stage
-        accumulated = {r: (S[0], S[-1]) for r, S in enumerate(row_stages) if len(S) > 1 and r not in gap_of}
-        hr, hc = (np.array(a, int) for a in self.hz_sp.get_triplet())
-        carry = {}
-        for i, j in zip(hr, hc):
-            if not (glob[i] or glob[j]) and zs[i] < zs[j]:
-                carry[int(i)] = max(carry.get(int(i), 0), int(zs[j]))
-        G = np.flatnonzero(glob)
-        # the lifted variables, stage by stage: x_k = [grid states, globals, carries, partial sums], u_k
-        pos, names, nx, nu, start = {}, [], [], [], []
-        for k in range(N + 1):
-            start.append(len(names))
-            xs = [("z", int(i)) for i in np.flatnonzero((zs == k) & (zr == _ROLES["state"]))]
-            xs += [("g", int(i), k) for i in G]
-            xs += [("c", i, k) for i, last in sorted(carry.items()) if zs[i] < k <= last]
-            xs += [("s", r, k) for r, (a, b) in sorted(accumulated.items()) if a < k <= b]
-            us = [("z", int(i)) for i in np.flatnonzero((zs == k) & (zr == _ROLES["control"]))] if k < N else []
-            if k == N and np.any((zs == N) & (zr == _ROLES["control"])):
-                raise ValueError("hpipm's stage-wise QP: the last grid state has variables no gap reaches")
-            for v in xs + us:
-                pos[v] = len(names)
-                names.append(v)
-            nx.append(len(xs)), nu.append(len(us))
-        home = np.array([pos[("g", int(i), 0)] if glob[i] else pos[("z", int(i))] for i in range(nz)])
-
-        def at(i, k):       # where condensed variable i is read in stage k
-            i = int(i)
-            if glob[i]:
-                return pos[("g", i, k)]
-            return pos[("z", i)] if zs[i] == k else pos[("c", i, k)]
-        entries, bounds, origin = [], [], []   # (row, col, source nonzero or -1, factor); (lo, hi, row, sign)
-        nzs = {r: np.flatnonzero(ar == r) for r in range(nrow)}
-        row = 0
-        ng = []
-        for k in range(N + 1):
-            if k < N:      # gaps into x_{k+1}, in its order
-                for v in names[start[k + 1]:start[k + 1] + nx[k + 1]]:
-                    if v[0] == "z":
-                        r = claimed[v[1]]
-                        for q in nzs[r]:
-                            col = pos[("z", v[1])] if ac[q] == v[1] else at(ac[q], k)
-                            entries.append((row, col, int(q), -1.0))
-                        bounds.append((r, -1.0)), origin.append((r, -1.0))
-                    elif v[0] == "g":
-                        entries += [(row, pos[("g", v[1], k)], -1, 1.0), (row, pos[v], -1, -1.0)]
-                        bounds.append((None, 0.0)), origin.append((None, 0.0))
-                    elif v[0] == "c":
-                        entries += [(row, at(v[1], k), -1, 1.0), (row, pos[v], -1, -1.0)]
-                        bounds.append((None, 0.0)), origin.append((None, 0.0))
-                    else:
-                        r, (a, b) = v[1], accumulated[v[1]]
-                        if k > a:
-                            entries.append((row, pos[("s", r, k)], -1, 1.0))
-                        entries += [(row, at(ac[q], k), int(q), 1.0) for q in nzs[r] if not glob[ac[q]] and zs[ac[q]] == k]
-                        entries.append((row, pos[v], -1, -1.0))
-                        bounds.append((None, 0.0)), origin.append((None, 0.0))
-                    row += 1
-            first = row
-            for r, S in enumerate(row_stages):
-                local = (len(S) <= 1 and (S[0] if S else 0) == k)
-                ends = r in accumulated and accumulated[r][1] == k
-                if not (local or ends):
-                    continue
-                for q in nzs[r]:
-                    if ends and not glob[ac[q]] and zs[ac[q]] != k:
-                        continue
-                    entries.append((row, at(ac[q], k), int(q), 1.0))
-                if ends:
-                    entries.append((row, pos[("s", r, k)], -1, 1.0))
-                bounds.append((r, 1.0)), origin.append((r, 1.0))
-                row += 1
-            ng.append(row - first)
-        self.nx, self.nu, self.ng, self.n_y, self.home = nx, nu, ng, len(names), home
-        e = np.array(entries, dtype=object)
-        R_, C_ = e[:, 0].astype(int), e[:, 1].astype(int)
-        self.a_sp, order = _pattern(row, len(names), R_, C_)
-        self.a_src, self.a_fac = e[order, 2].astype(int), e[order, 3].astype(float)
-        self.row_of = np.array([-1 if r is None else r for r, _ in bounds]), np.array([s for _, s in bounds])
-        Hr = np.array([at(i, max(zs[i] if not glob[i] else 0, zs[j] if not glob[j] else 0)) for i, j in zip(hr, hc)])
-        Hc = np.array([at(j, max(zs[i] if not glob[i] else 0, zs[j] if not glob[j] else 0)) for i, j in zip(hr, hc)])
-        self.h_sp, horder = _pattern(len(names), len(names), Hr, Hc)
-        self.h_src = horder
+        stage = np.where(glob[ac], -1, zs[ac])
+        e = np.array(spread(plan, ar, stage, lambda q, k: plan.at(ac[q], k)) + plan.constants, dtype=float)
+        self.a_sp, order = _pattern(len(plan.bounds), plan.n, e[:, 0].astype(int), e[:, 1].astype(int))
+        self.a_src, self.a_fac = e[order, 2].astype(int), e[order, 3]
+        self.row_of = np.array([-1 if r is None else r for r, _ in plan.bounds]), np.array([s for _, s in plan.bounds])
+        Hr, Hc = plan.hessian(hr, hc)
+        self.h_sp, self.h_src = _pattern(plan.n, plan.n, Hr, Hc)
+        self.nx, self.nu, self.ng, self.n_y, self.home = plan.nx, plan.nu, plan.ng, plan.n, plan.home
 
     def solve(self, H, J, grad, lba, uba, lbx, ubx):
         """:meth:`StageQp.solve` in this form."""
@@ -278,6 +190,235 @@ class _Form:
         return (np.array(dw).ravel(), np.array(lam_a).ravel(), np.array(lam_x).ravel(),
                 {"success": bool(st.get("success", False)), "iterations": int(st.get("iter_count", -1)),
                  "status": str(st.get("return_status", ""))})
+
+
+class _Plan:
+    """Where each variable sits in the stage-wise problem and what each of its rows is:
+    for variables with stages ``zs`` (-1 for a global) and roles ``zr``, rows reading the
+    variables ``(ar, ac)`` and a Hessian coupling ``(hr, hc)`` (both triangles).
+
+    The variables are ordered stage by stage, ``x_k`` (the grid states a gap reaches, the
+    globals' copies, the carried copies, the partial sums) then ``u_k``; ``pos`` maps
+    ``("z", i)``, ``("g", i, k)``, ``("c", i, k)``, ``("s", r, k)`` to a position, ``home``
+    each variable to where it is bounded and read at its own stage. ``rows`` lists the rows
+    in hpipm's order (gaps into ``x_{k+1}``, then stage k's own rows) as ``(kind, r, k)``:
+    "gap" (row r, sign turned), "sum" (a partial sum's step: stage k's part of row r),
+    "own" (row r whole), "end" (stage k's part of row r plus its partial sum), "copy";
+    ``constants`` the entries no row of the problem gives (the -1 of a gap, a copy's
+    terms, a partial sum's), ``bounds`` per row ``(r, sign)`` or ``(None, 0)``."""
+
+    def __init__(self, zs, zr, N, ar, ac, hr, hc):
+        glob = zr == _ROLES["global"]
+        nrow = int(ar.max()) + 1 if len(ar) else 0
+        row_stages = [sorted(set(zs[ac[(ar == r) & ~glob[ac]]])) for r in range(nrow)]
+        claimed, gap_rows = {}, set()                                 # state var -> its gap row
+        for r, S in enumerate(row_stages):
+            if len(S) == 2 and S[1] == S[0] + 1:
+                nxt = ac[(ar == r) & (zs[ac] == S[1]) & ~glob[ac]]
+                if len(nxt) == 1 and zr[nxt[0]] == _ROLES["state"] and int(nxt[0]) not in claimed:
+                    claimed[int(nxt[0])] = r
+                    gap_rows.add(r)
+        zr = zr.copy()
+        for i in np.flatnonzero((zr == _ROLES["state"]) & (zs > 0)):
+            if int(i) not in claimed:
+                zr[i] = _ROLES["control"]       # a grid state no gap reaches: a control of its stage
+        acc = {r: (S[0], S[-1]) for r, S in enumerate(row_stages) if len(S) > 1 and r not in gap_rows}
+        carry = {}
+        for i, j in zip(hr, hc):
+            if not (glob[i] or glob[j]) and zs[i] < zs[j]:
+                carry[int(i)] = max(carry.get(int(i), 0), int(zs[j]))
+        G = np.flatnonzero(glob)
+        self.pos, names, self.nx, self.nu, start = {}, [], [], [], []
+        for k in range(N + 1):
+            start.append(len(names))
+            xs = [("z", int(i)) for i in np.flatnonzero((zs == k) & (zr == _ROLES["state"]))]
+            xs += [("g", int(i), k) for i in G]
+            xs += [("c", i, k) for i, last in sorted(carry.items()) if zs[i] < k <= last]
+            xs += [("s", r, k) for r, (a, b) in sorted(acc.items()) if a < k <= b]
+            us = [("z", int(i)) for i in np.flatnonzero((zs == k) & (zr == _ROLES["control"]))]
+            if k == N and us:
+                raise ValueError("the stage-wise form: the last grid state has variables no gap reaches")
+            for v in xs + us:
+                self.pos[v] = len(names)
+                names.append(v)
+            self.nx.append(len(xs)), self.nu.append(len(us))
+        self.n, self.names, self.zs, self.glob, self.acc = len(names), names, zs, glob, acc
+        self.home = np.array([self.pos[("g", int(i), 0)] if glob[i] else self.pos[("z", int(i))]
+                              for i in range(len(zs))], int)
+        self.rows, self.constants, self.bounds, self.ng = [], [], [], []
+        for k in range(N + 1):
+            if k < N:      # gaps into x_{k+1}, in its order
+                for v in names[start[k + 1]:start[k + 1] + self.nx[k + 1]]:
+                    self._gap(v, k, claimed)
+            first = len(self.bounds)
+            for r, S in enumerate(row_stages):
+                if len(S) <= 1 and (S[0] if S else 0) == k:
+                    self._row("own", r, k, (r, 1.0))
+                elif r in acc and acc[r][1] == k:
+                    self._row("end", r, k, (r, 1.0))
+                    self.constants.append((len(self.bounds) - 1, self.pos[("s", r, k)], -1, 1.0))
+            self.ng.append(len(self.bounds) - first)
+
+    def _row(self, kind, r, k, bound):
+        self.rows.append((kind, r, k))
+        self.bounds.append(bound)
+
+    def _gap(self, v, k, claimed):
+        row, to = len(self.bounds), self.pos[v]
+        if v[0] == "z":
+            return self._row("gap", claimed[v[1]], k, (claimed[v[1]], -1.0))
+        if v[0] == "s":
+            r, (a, _) = v[1], self.acc[v[1]]
+            self._row("sum", r, k, (None, 0.0))
+            if k > a:
+                self.constants.append((row, self.pos[("s", r, k)], -1, 1.0))
+        else:   # a global's or a carried copy: the variable at stage k, again
+            self._row("copy", None, k, (None, 0.0))
+            self.constants.append((row, self.at(v[1], k), -1, 1.0))
+        self.constants.append((row, to, -1, -1.0))
+
+    def at(self, i, k) -> int:
+        """Where variable i is read in stage k (its own place, a global's or a carried copy)."""
+        i = int(i)
+        if self.glob[i]:
+            return self.pos[("g", i, k)]
+        return self.pos[("z", i)] if self.zs[i] >= k else self.pos[("c", i, k)]
+
+    def hessian(self, hr, hc):
+        """The places of Hessian entries (hr, hc): at the later of the two variables' stages."""
+        s = np.maximum(np.where(self.glob[hr], 0, self.zs[hr]), np.where(self.glob[hc], 0, self.zs[hc]))
+        return (np.array([self.at(i, k) for i, k in zip(hr, s)], int),
+                np.array([self.at(j, k) for j, k in zip(hc, s)], int))
+
+
+def spread(plan: _Plan, nz_row, nz_stage, col) -> list:
+    """The lifted entries ``(row, col(q, k), q, factor)`` of the nonzeros q of the original
+    rows (``nz_row[q]``, at stage ``nz_stage[q]``, -1 for a global's): a row whole where it
+    is a gap (its sign turned) or a stage's own, a stage's part of it in a partial sum's
+    step (a global's part at the row's end)."""
+    by_row = {}
+    for q, r in enumerate(nz_row):
+        by_row.setdefault(int(r), []).append(q)
+    out = []
+    for lifted, (kind, r, k) in enumerate(plan.rows):
+        for q in by_row.get(r, []) if r is not None else []:
+            st = nz_stage[q]
+            if kind in ("sum", "end") and not (st == k or (kind == "end" and st < 0)):
+                continue
+            out.append((lifted, col(q, k), q, -1.0 if kind == "gap" else 1.0))
+    return out
+
+
+class StageNlp:
+    """``tr``'s NLP itself in stage-wise form (the plan of :class:`StageQp` without the
+    condensing: the roots' unknowns are controls of their stage, their rows its own), as a
+    :class:`phocp.ocp.nlp.BlockNLP` whose blocks read their stage's copies, for an NLP
+    solver that exploits stages (fatrop) or IPOPT; :meth:`lift` and :meth:`unlift` carry a
+    point of ``tr``'s NLP across, :meth:`solver` makes the solver."""
+
+    def __init__(self, tr):
+        stage, role = _stages(tr)
+        role = np.where(role == _ROLES["eliminated"], _ROLES["control"], role)
+        d, nlp = tr.functions["derivatives"], tr.nlp
+        if "jac_g" not in d:
+            raise ValueError("the stage-wise NLP needs the structured derivatives (Ipopt(structured=True))")
+        ar, ac = (np.array(v, int) for v in d["jac_g"].sparsity_out(1).get_triplet())
+        hu = d["hess_lag"].sparsity_out(0)
+        hr, hc = (np.array(v, int) for v in hu.get_triplet())
+        self.plan = plan = _Plan(stage, role, tr.method.N, ar, ac, np.r_[hr, hc], np.r_[hc, hr])
+        glob = plan.glob
+        A, B = nlp.A.tocoo(), nlp.B.tocoo()
+        phi_stage = np.concatenate([np.repeat(_instance_stages(b, stage), b.n_out) for b in nlp.blocks]) \
+            if nlp.blocks else np.zeros(0, int)
+        # phi entries are laid out instance by instance within a block (offset + m n_out + o)
+        ea = np.array(spread(plan, A.row, np.where(glob[A.col], -1, stage[A.col]),
+                             lambda q, k: plan.at(A.col[q], k)) + plan.constants, float).reshape(-1, 4)
+        vals = np.where(ea[:, 2] >= 0, A.data[np.maximum(ea[:, 2], 0).astype(int)], 1.0) * ea[:, 3]
+        m, n = len(plan.bounds), plan.n
+        A2 = sp.csr_matrix((vals, (ea[:, 0].astype(int), ea[:, 1].astype(int))), shape=(m, n))
+        eb = np.array(spread(plan, B.row, phi_stage[B.col], lambda q, k: B.col[q]), float).reshape(-1, 4)
+        B2 = sp.csr_matrix((B.data[eb[:, 2].astype(int)] * eb[:, 3], (eb[:, 0].astype(int), eb[:, 1].astype(int))),
+                           shape=(m, nlp.n_phi))
+        # fatrop's gaps read x_{k+1} - F(x_k, u_k): hpipm's turned round
+        turn = sp.diags([-1.0 if kind in ("gap", "sum", "copy") else 1.0 for kind, _, _ in plan.rows])
+        A2, B2 = turn @ A2, turn @ B2
+        blocks = [replace(b, index=np.array([[plan.at(i, k) for i in b.index[:, j]]
+                                             for j, k in enumerate(_instance_stages(b, stage))], int).T.reshape(b.index.shape))
+                  for b in nlp.blocks]
+        a = np.zeros(n)
+        a[plan.home] = nlp.a
+        Q = nlp.Q.tocoo()
+        Qr, Qc = plan.hessian(Q.row, Q.col)
+        self.nlp = BlockNLP(n, blocks, A2, B2, nlp.c, a, sp.csr_matrix((Q.data, (Qr, Qc)), shape=(n, n)), nlp.n_p)
+        self.tr = tr
+        rows, sign = (np.array([-1 if r is None else r for r, _ in plan.bounds]),
+                      np.array([s_ for _, s_ in plan.bounds]))
+        pick = np.maximum(rows, 0)
+        self.lbg = np.where(rows < 0, 0.0, tr.lbg[pick])    # a gap (sign > 0 once turned) as its row
+        self.ubg = np.where(rows < 0, 0.0, tr.ubg[pick])
+        self.lbx, self.ubx = np.full(n, -np.inf), np.full(n, np.inf)
+        self.lbx[plan.home], self.ubx[plan.home] = tr.lbx, tr.ubx
+        self._g = ca.Function("g", *_fg(self.nlp))
+
+    def lift(self, w) -> np.ndarray:
+        """The stage-wise point of ``tr``'s (scaled) point ``w``: copies equal their
+        variables, partial sums the sums of their rows' parts, so that every new row holds."""
+        plan, w = self.plan, np.asarray(w, float)
+        y = np.zeros(plan.n)
+        y[plan.home] = w
+        for v, i in plan.pos.items():
+            if v[0] in ("g", "c"):
+                y[i] = w[v[1]]
+        p = [self.tr.time_offset] * self.nlp.n_p
+        g = np.array(self._g(y, p)).ravel()   # a partial sum's step, the sums at 0: minus its part
+        for row, (kind, r, k) in enumerate(plan.rows):
+            if kind == "sum":
+                before = y[plan.pos[("s", r, k)]] if ("s", r, k) in plan.pos else 0.0
+                y[plan.pos[("s", r, k + 1)]] = before - g[row]
+        return y
+
+    def unlift(self, y) -> np.ndarray:
+        """``tr``'s point from a stage-wise one."""
+        return np.asarray(y, float)[self.plan.home]
+
+    def solver(self, name: str = "fatrop", options: dict | None = None) -> ca.Function:
+        """``nlpsol`` on the stage-wise NLP: "fatrop" (its stages given) or "ipopt" (with
+        ``tr``'s IPOPT settings and the blocks' structured derivatives)."""
+        nlp_dict, derivs = self.nlp.functions(name != "fatrop", False)
+        if name == "fatrop":   # it takes no derivative functions: CasADi's own of the NLP's graph
+            opts = dict(structure_detection="manual", N=len(self.plan.nx) - 1, nx=self.plan.nx,
+                        nu=self.plan.nu, ng=self.plan.ng)
+        else:
+            opts = dict(self.tr.settings.casadi_options(), **derivs)
+        return ca.nlpsol(f"stagewise_{name}", name, nlp_dict, dict(opts, **(options or {})))
+
+
+def _fg(nlp: BlockNLP):
+    W, P = ca.MX.sym("w", nlp.n_w), ca.MX.sym("p", nlp.n_p)
+    return [W, P], [nlp.expressions(W, P)[1]]
+
+
+def _instance_stages(block, stage) -> np.ndarray:
+    """The stage of each instance of ``block``: the latest of the variables it reads (0 for globals only)."""
+    st = stage[block.index]
+    return np.maximum(st.max(axis=0), 0)
+
+
+def _stages(tr):
+    """Each NLP variable's stage (its interval; -1 for a global: a free horizon) and role: the
+    grid states, the roots' states and algebraic unknowns (condensed in the QP), the controls
+    and slacks."""
+    L, N = tr.layout, tr.method.N
+    if tr.method.tableau.ends_on_root:
+        raise ValueError("the stage-wise form needs roots inside the interval (Legendre): with Radau "
+                         "the last root's state is the next grid state")
+    stage, role = np.full(L.n_w, -1), np.full(L.n_w, _ROLES["global"])
+    for k in range(N + 1):
+        stage[L.X[k]], role[L.X[k]] = k, _ROLES["state"]
+    for A, r in ((L.Xc, "eliminated"), (L.Zc, "eliminated"), (L.Uc, "control"), (L.Sc, "control")):
+        for k in range(N):
+            stage[A[k].ravel()], role[A[k].ravel()] = k, _ROLES[r]
+    return stage, role
 
 
 def _pattern(nrow, ncol, R, C):
