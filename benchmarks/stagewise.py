@@ -66,7 +66,7 @@ def bat_row(N: int, dx: float, steps: int, repeats: int, fatrop_iterations: int)
     t = time.perf_counter()
     q = RtiQp(tr, Rti("hpipm", "project"))
     row["stagewise_build_s"] = time.perf_counter() - t
-    st = q.solver
+    st = q.solver.forms[0]
     row["stages"] = {"nx": st.nx, "nu": st.nu, "ng": st.ng, "n_lifted": st.n_y}
     w, lam_g, lam_x = sol.w / tr.scale, sol.lam_g, sol.lam_x
     prep, qp, ok, iters, dist = [], [], [], [], []

@@ -46,9 +46,8 @@ def test_the_stage_wise_qp_is_the_qp(kind, elapsed):
         assert out[qp][3]["success"], (qp, out[qp][3])
     if elapsed:
         assert sorted(q.solver.forms) == [0, elapsed]   # the remaining stages' own form
-    st = q.solver
+    st = q.solver.forms[elapsed]
     print(kind, "stage states", st.nx, "controls", st.nu, "rows", st.ng)
-    carried = len(tr.xc) + (tr.layout.T is not None) + (len(tr.xc) if kind == "free time" else 0)
     for i, what in enumerate(("step", "lam_g", "lam_x")):
         ref, got = out["nlpsol"][i], out["hpipm"][i]
         size = np.abs(ref - (sol.w / tr.scale if i == 0 else 0)).max()

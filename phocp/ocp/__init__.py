@@ -20,7 +20,8 @@ conditions), :mod:`~phocp.ocp.collocation` (the polynomials), :mod:`~phocp.ocp.s
 :mod:`~phocp.ocp.nlp` (its exact derivatives from blocks), :mod:`~phocp.ocp.solution`
 (results, guesses, verification), :mod:`~phocp.ocp.refine` (an optimum moved onto a finer
 grid, primal and dual), :mod:`~phocp.ocp.mpc` (receding-horizon control by real-time
-iteration on the same transcription), :mod:`~phocp.ocp.outcome` (the summary keys every problem
+iteration on the same transcription), :mod:`~phocp.ocp.stagewise` (its QP, and the NLP
+itself, made stage-wise for hpipm and fatrop), :mod:`~phocp.ocp.outcome` (the summary keys every problem
 records, plots by interval).
 """
 from .collocation import DirectCollocation

@@ -359,13 +359,6 @@ class RtiQp:
 
 
 # -- the shift ------------------------------------------------------------------------------
-def _interval_rows(tr: Transcription) -> int:
-    """How many constraint rows each interval has (they come first, interval by interval)."""
-    per = {"collocation", "algebraic", "positive power slack", "path", "continuity"}
-    n = sum(b - a for name, a, b in tr.groups if name in per)
-    return n // tr.method.N
-
-
 def shift(tr: Transcription, w: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray, time_offset: float = 0.0,
           newton: int = 8):
     """The scaled iterate ``(w, lam_x, lam_g)`` moved one interval on (to the window starting
@@ -378,7 +371,7 @@ def shift(tr: Transcription, w: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray
     for A in (L.X, L.Xc, L.Zc, L.Uc, L.Sc):
         P[A[:-1]] = A[1:]
     w2, lx2 = w[P], lam_x[P]
-    n = _interval_rows(tr)
+    n = tr.interval_rows
     Pg = np.arange(len(lam_g))
     Pg[:(N - 1) * n] = np.arange(n, N * n)
     lg2 = lam_g[Pg]
@@ -537,7 +530,7 @@ def pinned(tr: Transcription, k: int, w: np.ndarray, x: np.ndarray) -> Transcrip
     lbx[past] = ubx[past] = w[past]
     lbx[L.X[k]] = ubx[L.X[k]] = np.asarray(x, float)[tr.xc] / tr.scale[L.X[k]]
     lbg, ubg = tr.lbg.copy(), tr.ubg.copy()
-    n = _interval_rows(tr)
+    n = tr.interval_rows
     lbg[:k * n], ubg[:k * n] = -np.inf, np.inf
     return replace(tr, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
 

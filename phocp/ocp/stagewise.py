@@ -1,4 +1,6 @@
-"""The QP of a real-time iteration step in stage-wise form, for a Riccati solver (hpipm).
+"""A collocation NLP, and the QP of its real-time iteration step, in stage-wise form: for a
+Riccati interior-point QP solver (hpipm, :class:`StageQp`) and an NLP solver built on the
+same recursion (fatrop, :class:`StageNlp`).
 
 hpipm (Frison & Diehl 2020) solves a QP whose variables are stages ``[x0 u0 x1 u1 ... xN]``,
 each stage's rows its own but for the *gap* rows ``x_{k+1} = A_k x_k + B_k u_k + b_k``, and
@@ -23,6 +25,18 @@ QP has the solution of the original one, and its multipliers give the original's
 (sign turned), an accumulated row's at its last stage, a condensed row's from the
 stationarity of the unknowns it eliminated (``lam_E = -C^-T (H dw + g + J_R^T lam_R +
 lam_x)_V``). Every map is fixed by the patterns at construction: a step reads values.
+
+:class:`StageNlp` applies the same plan to the NLP itself, without condensing (the roots'
+unknowns are controls of their stage, their rows its own): a
+:class:`phocp.ocp.nlp.BlockNLP` again, its blocks reading their stage's copies, its gaps
+``x_{k+1} - F(x_k, u_k)`` as fatrop reads them.
+
+What it does on bat_turn (``benchmarks/stagewise.py``, results/benchmarks/stagewise.json):
+the stage-wise QP takes hpipm 13-14 iterations at N = 10 and 18-20 at N = 40, stages of 47
+states (17 grid states, 12 periodicity sums, 18 jerk copies) and 42 controls; the
+stage-wise NLP is slower for IPOPT than the original (its copies and sums fill MUMPS's
+factor) and fatrop does not converge on it in 200 iterations (it stalls about 1e-2 from
+IPOPT's optimum, 1e-8 above it in the objective).
 """
 from __future__ import annotations
 
@@ -56,7 +70,7 @@ class StageQp:
         kind = np.empty(m, object)
         for name, a, b in tr.groups:
             kind[a:b] = name
-        per = _interval_rows(tr)
+        per = tr.interval_rows
         self.E = [np.arange(k * per, (k + 1) * per)[np.isin(kind[k * per:(k + 1) * per], ["collocation", "algebraic"])]
                   for k in range(N)]
         self.V = [np.flatnonzero((stage == k) & (role == _ROLES["eliminated"])) for k in range(N)]
@@ -67,12 +81,7 @@ class StageQp:
         self.patterns, self.bounded = (h_pattern, a_pattern), np.isfinite(tr.lbx) | np.isfinite(tr.ubx)
         self.a_rows, self.a_cols = (np.array(v, int) for v in a_pattern.get_triplet())
         self.options = dict(INF, **(options or {}))
-        self.forms = {0: _Form(self, 0)}
-
-    def __getattr__(self, name):   # the whole horizon's form: nx, nu, ng, n_y, condense, ...
-        if name == "forms":
-            raise AttributeError(name)
-        return getattr(self.forms[0], name)
+        self.forms = {0: _Form(self, 0)}     # by the first free interval; 0: the whole horizon
 
     def solve(self, h, a, g, lba, uba, lbx, ubx, lam_a0=None, lam_x0=None):
         """The QP ``min dw'h dw / 2 + g'dw, lba <= a dw <= uba, lbx <= dw <= ubx`` (the
@@ -428,8 +437,3 @@ def _pattern(nrow, ncol, R, C):
     if len(np.unique(key)) != len(key):
         raise ValueError("hpipm's stage-wise QP: two entries fell on one place")
     return ca.Sparsity.triplet(nrow, ncol, R[order].tolist(), C[order].tolist()), order
-
-
-def _interval_rows(tr) -> int:
-    per = {"collocation", "algebraic", "positive power slack", "path", "continuity"}
-    return sum(b - a for name, a, b in tr.groups if name in per) // tr.method.N

@@ -183,6 +183,12 @@ class Transcription:
         return self.handover.system
 
     @property
+    def interval_rows(self) -> int:
+        """How many constraint rows each interval has (they come first, interval by interval)."""
+        per = {"collocation", "algebraic", "positive power slack", "path", "continuity"}
+        return sum(b - a for name, a, b in self.groups if name in per) // self.method.N
+
+    @property
     def free_time(self) -> bool:
         """Whether the horizon is a decision variable (:class:`FreeTime`)."""
         return self.layout.T is not None
