@@ -66,8 +66,6 @@ def bat_row(N: int, dx: float, steps: int, repeats: int, fatrop_iterations: int)
     t = time.perf_counter()
     q = RtiQp(tr, Rti("hpipm", "project"))
     row["stagewise_build_s"] = time.perf_counter() - t
-    st = q.solver.forms[0]
-    row["stages"] = {"nx": st.nx, "nu": st.nu, "ng": st.ng, "n_lifted": st.n_y}
     w, lam_g, lam_x = sol.w / tr.scale, sol.lam_g, sol.lam_x
     prep, qp, ok, iters, dist = [], [], [], [], []
     for _ in range(steps):
@@ -77,6 +75,8 @@ def bat_row(N: int, dx: float, steps: int, repeats: int, fatrop_iterations: int)
         w, lam_g, lam_x, stats = q.feedback(lbx, ubx, lam_x)
         prep.append(t1 - t0), qp.append(time.perf_counter() - t1), ok.append(stats["success"])
         iters.append(stats["iterations"]), dist.append(float(np.abs(w - target).max()))
+    st = q.solver.last
+    row["stages"] = {"nx": st.nx, "nu": st.nu, "ng": st.ng, "n_lifted": st.n_y}
     H, J = q.point[3], q.point[1]
     g = np.array(q.point[0]).ravel()
     t = time.perf_counter()

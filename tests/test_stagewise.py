@@ -44,9 +44,8 @@ def test_the_stage_wise_qp_is_the_qp(kind, elapsed):
         q.prepare(w, sol.lam_g)
         out[qp] = q.feedback(moved.lbx, moved.ubx, sol.lam_x, moved.lbg, moved.ubg)
         assert out[qp][3]["success"], (qp, out[qp][3])
-    if elapsed:
-        assert sorted(q.solver.forms) == [0, elapsed]   # the remaining stages' own form
-    st = q.solver.forms[elapsed]
+    st = q.solver.last
+    assert q.solver.forms[(elapsed, True)] is st       # the remaining stages' own form, its start fixed
     print(kind, "stage states", st.nx, "controls", st.nu, "rows", st.ng)
     for i, what in enumerate(("step", "lam_g", "lam_x")):
         ref, got = out["nlpsol"][i], out["hpipm"][i]

@@ -61,7 +61,8 @@ class StageQp:
     :class:`phocp.ocp.mpc.RtiQp` forms it and returns its step and multipliers. Leading
     intervals whose variables are all fixed (a shrinking horizon's elapsed ones,
     :func:`phocp.ocp.mpc.pinned`) are constants: their rows drop out, and the QP of the
-    remaining stages (made once per such start) starts at the first free interval's state."""
+    remaining stages (made once per such start) starts at the first free interval. A fixed
+    start state (the measured state of MPC) is a constant too."""
 
     def __init__(self, tr, h_pattern: ca.Sparsity, a_pattern: ca.Sparsity, options: dict | None = None):
         L, N = tr.layout, tr.method.N
@@ -81,7 +82,10 @@ class StageQp:
         self.patterns, self.bounded = (h_pattern, a_pattern), np.isfinite(tr.lbx) | np.isfinite(tr.ubx)
         self.a_rows, self.a_cols = (np.array(v, int) for v in a_pattern.get_triplet())
         self.options = dict(INF, **(options or {}))
-        self.forms = {0: _Form(self, 0)}     # by the first free interval; 0: the whole horizon
+        self.X = L.X
+        fixed = tr.lbx[L.X[0]] == tr.ubx[L.X[0]]
+        key = (0, bool(fixed.all()))       # by the first free interval and whether its start is fixed
+        self.forms = {key: _Form(self, *key)}
 
     def solve(self, h, a, g, lba, uba, lbx, ubx, lam_a0=None, lam_x0=None):
         """The QP ``min dw'h dw / 2 + g'dw, lba <= a dw <= uba, lbx <= dw <= ubx`` (the
@@ -95,18 +99,24 @@ class StageQp:
             first += 1
         if first == self.N:
             raise ValueError("hpipm's stage-wise QP: every interval's variables are fixed")
-        if first not in self.forms:
-            self.forms[first] = _Form(self, first)
-        return self.forms[first].solve(h, a, g, lba, uba, lbx, ubx)
+        key = (first, bool(fixed[self.X[first]].all()))
+        if key not in self.forms:
+            self.forms[key] = _Form(self, *key)
+        self.last = self.forms[key]
+        return self.last.solve(h, a, g, lba, uba, lbx, ubx)
 
 
 class _Form:
-    """The stage-wise QP from interval ``first`` on: condensing, lifting, hpipm."""
+    """The stage-wise QP from interval ``first`` on, its start state fixed (``fixed_start``:
+    a constant, like the elapsed intervals, so that no row reads it as a variable: a
+    periodicity is then a row of the last stage) or not: condensing, lifting, hpipm."""
 
-    def __init__(self, qp: StageQp, first: int):
+    def __init__(self, qp: StageQp, first: int, fixed_start: bool):
         N, n, m = qp.N, qp.n, qp.m
         E, V = qp.E[first:], qp.V[first:]
         self.F = np.flatnonzero((qp.stage >= 0) & (qp.stage < first))
+        if fixed_start:
+            self.F = np.union1d(self.F, qp.X[first])
         self.E, self.V = np.concatenate(E), np.concatenate(V)
         self.K = np.flatnonzero((qp.role != _ROLES["eliminated"]) & ~np.isin(np.arange(n), self.F))
         touched = np.unique(qp.a_rows[~np.isin(qp.a_cols, self.F)])      # rows with a free variable
