@@ -17,8 +17,13 @@ things, each made stage-wise here by an exact change of variables:
 - a row that couples stages not next to each other (periodicity ``X[N] - X[0]``, a mean, an
   orbit's return) is *accumulated*: a state carries its partial sum from its first stage
   to its last, where it is bounded;
-- a Hessian entry between stages (the jerk's jump between intervals) has its earlier
-  variable *carried* as a copy to the later stage.
+- the Hessian between stages (the jerk's jump between intervals: constant, the same at
+  every step, which each step checks) is *carried* at its rank: per pair of stages its
+  block ``C = U (S V')`` by SVD, the combinations ``U' z`` of the earlier stage's
+  variables a state of the later one (one per control for the jerk; in the NLP, whose
+  Hessian is not constant, the earlier variables themselves are copied);
+- a fixed start state (MPC's measured state) and a shrinking horizon's elapsed intervals
+  are constants: no row reads them as variables.
 
 The continuity rows ``X[k+1] = D_0 X[k] + sum D_r Xc[k, r]`` are the gaps. The transformed
 QP has the solution of the original one, and its multipliers give the original's: a gap's
@@ -83,9 +88,7 @@ class StageQp:
         self.a_rows, self.a_cols = (np.array(v, int) for v in a_pattern.get_triplet())
         self.options = dict(INF, **(options or {}))
         self.X = L.X
-        fixed = tr.lbx[L.X[0]] == tr.ubx[L.X[0]]
-        key = (0, bool(fixed.all()))       # by the first free interval and whether its start is fixed
-        self.forms = {key: _Form(self, *key)}
+        self.forms = {}   # by the first free interval and whether its start is fixed, made at their first QP
 
     def solve(self, h, a, g, lba, uba, lbx, ubx, lam_a0=None, lam_x0=None):
         """The QP ``min dw'h dw / 2 + g'dw, lba <= a dw <= uba, lbx <= dw <= ubx`` (the
@@ -101,7 +104,7 @@ class StageQp:
             raise ValueError("hpipm's stage-wise QP: every interval's variables are fixed")
         key = (first, bool(fixed[self.X[first]].all()))
         if key not in self.forms:
-            self.forms[key] = _Form(self, *key)
+            self.forms[key] = _Form(self, *key, (h, a, g, lba, lbx))
         self.last = self.forms[key]
         return self.last.solve(h, a, g, lba, uba, lbx, ubx)
 
@@ -111,7 +114,7 @@ class _Form:
     a constant, like the elapsed intervals, so that no row reads it as a variable: a
     periodicity is then a row of the last stage) or not: condensing, lifting, hpipm."""
 
-    def __init__(self, qp: StageQp, first: int, fixed_start: bool):
+    def __init__(self, qp: StageQp, first: int, fixed_start: bool, values):
         N, n, m = qp.N, qp.n, qp.m
         E, V = qp.E[first:], qp.V[first:]
         self.F = np.flatnonzero((qp.stage >= 0) & (qp.stage < first))
@@ -123,7 +126,7 @@ class _Form:
         self.R = np.setdiff1d(touched, self.E)
         self.Vb = self.V[qp.bounded[self.V]]
         self._condensing(n, m, *qp.patterns, E, V)
-        self._lift(qp.stage[self.K] - first, qp.role[self.K], N - first)
+        self._lift(qp.stage[self.K] - first, qp.role[self.K], N - first, self.condense(*values)[0])
         self.solver = ca.conic(f"rti_stagewise_{first}", "hpipm", {"h": self.h_sp, "a": self.a_sp},
                                dict(qp.options, N=N - first, nx=self.nx, nu=self.nu, ng=self.ng, error_on_fail=False))
 
@@ -166,18 +169,24 @@ class _Form:
         self.hz_sp, self.az_sp = self.condense.sparsity_out(0), self.condense.sparsity_out(2)
 
     # -- lifting: stages, gaps, carried and accumulated states -------------------------
-    def _lift(self, zs, zr, N):
+    def _lift(self, zs, zr, N, Hz):
         ar, ac = (np.array(v, int) for v in self.az_sp.get_triplet())
         hr, hc = (np.array(v, int) for v in self.hz_sp.get_triplet())
-        plan = _Plan(zs, zr, N, ar, ac, hr, hc)
         glob = zr == _ROLES["global"]
+        cross = ~glob[hr] & ~glob[hc] & (zs[hr] != zs[hc])   # the Hessian between stages: low rank, constant
+        self.cross, self.cross_values = np.flatnonzero(cross), np.array(Hz.nonzeros())[cross]
+        combos, Hk = _couplings(zs, hr[cross], hc[cross], self.cross_values)
+        plan = _Plan(zs, zr, N, ar, ac, hr[~cross], hc[~cross], combos)
         stage = np.where(glob[ac], -1, zs[ac])
         e = np.array(spread(plan, ar, stage, lambda q, k: plan.at(ac[q], k)) + plan.constants, dtype=float)
         self.a_sp, order = _pattern(len(plan.bounds), plan.n, e[:, 0].astype(int), e[:, 1].astype(int))
         self.a_src, self.a_fac = e[order, 2].astype(int), e[order, 3]
         self.row_of = np.array([-1 if r is None else r for r, _ in plan.bounds]), np.array([s for _, s in plan.bounds])
-        Hr, Hc = plan.hessian(hr, hc)
-        self.h_sp, self.h_src = _pattern(plan.n, plan.n, Hr, Hc)
+        Hr, Hc = plan.hessian(hr[~cross], hc[~cross])
+        Kr, Kc, Kv = plan.coupling_hessian(Hk)
+        self.h_sp, order = _pattern(plan.n, plan.n, np.r_[Hr, Kr], np.r_[Hc, Kc])
+        src = np.r_[np.flatnonzero(~cross), np.full(len(Kr), -1)][order]
+        self.h_src, self.h_const = src, np.r_[np.zeros(len(Hr)), Kv][order]
         self.nx, self.nu, self.ng, self.n_y, self.home = plan.nx, plan.nu, plan.ng, plan.n, plan.home
 
     def solve(self, H, J, grad, lba, uba, lbx, ubx):
@@ -199,7 +208,12 @@ class _Form:
         gy[self.home] = np.array(gz).ravel()
         lby, uby = np.full(self.n_y, -np.inf), np.full(self.n_y, np.inf)
         lby[self.home], uby[self.home] = lbx[self.K], ubx[self.K]
-        r = self.solver(h=ca.DM(self.h_sp, np.array(Hz.nonzeros())[self.h_src]), a=ca.DM(self.a_sp, A),
+        h_nz = np.array(Hz.nonzeros())
+        if not np.allclose(h_nz[self.cross], self.cross_values, rtol=1e-12, atol=0.0):
+            raise ValueError("hpipm's stage-wise QP: the Hessian between stages changed (the form carries its "
+                             "first value: a constant quadratic form, the jerk's, is all it may hold)")
+        Hy = np.where(self.h_src >= 0, h_nz[np.maximum(self.h_src, 0)], self.h_const)
+        r = self.solver(h=ca.DM(self.h_sp, Hy), a=ca.DM(self.a_sp, A),
                         g=gy, lba=lbA, uba=ubA, lbx=lby, ubx=uby)
         y, lam_y, lam_g = (np.array(r[k]).ravel() for k in ("x", "lam_x", "lam_a"))
         lam_r = np.zeros(len(lo))
@@ -226,8 +240,9 @@ class _Plan:
     ``constants`` the entries no row of the problem gives (the -1 of a gap, a copy's
     terms, a partial sum's), ``bounds`` per row ``(r, sign)`` or ``(None, 0)``."""
 
-    def __init__(self, zs, zr, N, ar, ac, hr, hc):
+    def __init__(self, zs, zr, N, ar, ac, hr, hc, couplings=()):
         glob = zr == _ROLES["global"]
+        self.couplings = couplings
         nrow = int(ar.max()) + 1 if len(ar) else 0
         row_stages = [sorted(set(zs[ac[(ar == r) & ~glob[ac]]])) for r in range(nrow)]
         claimed, gap_rows = {}, set()                                 # state var -> its gap row
@@ -254,6 +269,7 @@ class _Plan:
             xs += [("g", int(i), k) for i in G]
             xs += [("c", i, k) for i, last in sorted(carry.items()) if zs[i] < k <= last]
             xs += [("s", r, k) for r, (a, b) in sorted(acc.items()) if a < k <= b]
+            xs += [("k", c, q, k) for c, (a, b, _, U) in enumerate(couplings) if a < k <= b for q in range(U.shape[1])]
             us = [("z", int(i)) for i in np.flatnonzero((zs == k) & (zr == _ROLES["control"]))]
             if k == N and us:
                 raise ValueError("the stage-wise form: the last grid state has variables no gap reaches")
@@ -291,9 +307,13 @@ class _Plan:
             self._row("sum", r, k, (None, 0.0))
             if k > a:
                 self.constants.append((row, self.pos[("s", r, k)], -1, 1.0))
-        else:   # a global's or a carried copy: the variable at stage k, again
+        elif v[0] == "k" and self.couplings[v[1]][0] == k:   # a coupling's combination of stage k's variables
+            _, _, I, U = self.couplings[v[1]]
             self._row("copy", None, k, (None, 0.0))
-            self.constants.append((row, self.at(v[1], k), -1, 1.0))
+            self.constants += [(row, self.at(i, k), -1, u) for i, u in zip(I, U[:, v[2]])]
+        else:   # a global's or a carried copy (or combination): at stage k, again
+            self._row("copy", None, k, (None, 0.0))
+            self.constants.append((row, self.pos[v[:-1] + (k,)] if v[0] == "k" else self.at(v[1], k), -1, 1.0))
         self.constants.append((row, to, -1, -1.0))
 
     def at(self, i, k) -> int:
@@ -303,11 +323,45 @@ class _Plan:
             return self.pos[("g", i, k)]
         return self.pos[("z", i)] if self.zs[i] >= k else self.pos[("c", i, k)]
 
+    def coupling_hessian(self, M):
+        """The places and values of the couplings' Hessian entries: combination q of coupling
+        c (carried to its later stage b) times its later variables, ``M[c]`` (r, |J|), both
+        triangles."""
+        R, C, vals = [], [], []
+        for c, ((a, b, _, _), (J, Mc)) in enumerate(zip(self.couplings, M)):
+            for q in range(Mc.shape[0]):
+                for j, v in zip(J, Mc[q]):
+                    R += [self.pos[("k", c, q, b)], self.at(j, b)]
+                    C += [self.at(j, b), self.pos[("k", c, q, b)]]
+                    vals += [v, v]
+        return np.array(R, int), np.array(C, int), np.array(vals, float)
+
     def hessian(self, hr, hc):
         """The places of Hessian entries (hr, hc): at the later of the two variables' stages."""
         s = np.maximum(np.where(self.glob[hr], 0, self.zs[hr]), np.where(self.glob[hc], 0, self.zs[hc]))
         return (np.array([self.at(i, k) for i, k in zip(hr, s)], int),
                 np.array([self.at(j, k) for j, k in zip(hc, s)], int))
+
+
+def _couplings(zs, hr, hc, values):
+    """The Hessian entries between stages (``hr``, ``hc``, ``values``; both triangles) as
+    low-rank couplings: per pair of stages a < b, the block ``C`` (earlier variables I,
+    later J) factored ``U (S V')`` (SVD, rank to round-off), so that ``z_I' C z_J`` is
+    ``c' M z_J`` with ``c = U' z_I`` carried from stage a to b: ``([(a, b, I, U)], [(J, M)])``.
+    The jerk's jump couples a control's last root to the next interval's first: rank one
+    per control, where copying every root would carry three."""
+    up = zs[hr] < zs[hc]
+    out, M = [], []
+    for a, b in sorted(set(zip(zs[hr[up]], zs[hc[up]]))):
+        sel = up & (zs[hr] == a) & (zs[hc] == b)
+        I, J = np.unique(hr[sel]), np.unique(hc[sel])
+        C = np.zeros((len(I), len(J)))
+        C[np.searchsorted(I, hr[sel]), np.searchsorted(J, hc[sel])] = values[sel]
+        U, S, Vt = np.linalg.svd(C, full_matrices=False)
+        r = int((S > 1e-12 * S.max()).sum()) if S.size and S.max() > 0 else 0
+        out.append((int(a), int(b), I, U[:, :r]))
+        M.append((J, S[:r, None] * Vt[:r]))
+    return out, M
 
 
 def spread(plan: _Plan, nz_row, nz_stage, col) -> list:
