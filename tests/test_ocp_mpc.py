@@ -1,6 +1,8 @@
 """Re-solving a transcription with changed bounds (Transcription.rebound) and receding-horizon
 control by real-time iteration (phocp.ocp.mpc): exact on a linear-quadratic problem, the
 shift keeping the dynamics, a plant with a mass error recovered, bad input refused by name."""
+import re
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -9,7 +11,7 @@ from scipy.integrate import solve_ivp
 import phocp as ph
 from phocp import inertia, ocp, profiles
 from phocp.ocp.handover import hand_over
-from phocp.ocp.mpc import Rti, mpc, pinned, shift, shrinking
+from phocp.ocp.mpc import Rti, RtiQp, mpc, pinned, shift, shrinking
 
 HOLD = ph.Velocity(profiles.constant(0.0))
 
@@ -95,10 +97,10 @@ def cart(free=()) -> ph.Model:
     return m
 
 
-def lq_problem(window=1.0):
+def lq_problem(window=1.0, target=0.0):
     p = ocp.Problem(cart(), controls=["cart"], horizon=window)
-    return p.minimize(ocp.Custom(lambda s: Q[0, 0] * s.q("cart") ** 2 + Q[1, 1] * s.qdot("cart") ** 2, "state"),
-                      R * ocp.Smoothness())
+    return p.minimize(ocp.Custom(lambda s: Q[0, 0] * (s.q("cart") - target) ** 2 + Q[1, 1] * s.qdot("cart") ** 2,
+                                 "state"), R * ocp.Smoothness())
 
 
 def riccati_transition(window, h):
@@ -171,6 +173,85 @@ def test_mpc_recovers_a_displaced_double_integrator():
     q = loop.result.q("cart")
     assert abs(q[0] - 0.3) < 1e-12 and np.abs(loop.x[-1, :2]).max() < 1e-3 * 0.3
     assert len(loop.t) == 41 and loop.result.t[-1] == pytest.approx(4.0)
+
+
+def value_hessian(tr: "ocp.Transcription") -> np.ndarray:
+    """The Hessian in the start state of the optimal value of ``tr``'s window (a QP: the
+    double integrator, a quadratic cost toward 0), V(x) = 1/2 x' P x, from QP solutions
+    (qrqp, exact) for unit start states: P_ii = 2 V(e_i), P_ij = V(e_i + e_j) - V(e_i) - V(e_j),
+    V the NLP's objective at the QP's solution in the model's units; zero on the work."""
+    q = RtiQp(tr, Rti("qrqp"))
+    q.prepare(np.zeros(tr.layout.n_w), np.zeros(len(tr.lbg)))   # the QP is the NLP: any point
+    nlp = tr.functions["nlp_p"]
+    f = ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"]])
+    s = tr.layout.X[0]
+
+    def V(x):
+        lbx, ubx = tr.lbx.copy(), tr.ubx.copy()
+        lbx[s] = ubx[s] = x[tr.xc] / tr.scale[s]
+        w, _, _, stats = q.feedback(lbx, ubx)
+        assert stats["success"]
+        return float(f(w, [0.0])) * tr.objective_scale
+    n = len(tr.system.x_names)
+    E, P = np.eye(n), np.zeros((n, n))
+    for i in tr.xc:
+        for j in tr.xc:
+            P[i, j] = 2 * V(E[i]) if i == j else V(E[i] + E[j]) - V(E[i]) - V(E[j])
+    return P
+
+
+def test_an_end_cost_of_the_tail_s_value_is_bellman_s_principle():
+    """Bellman's principle on the double integrator's LQ window (h = 0.1 s): a window of 2
+    intervals whose end cost is the optimal value of the 4 intervals that follow,
+    1/2 x' P x (P from QP solutions, :func:`value_hessian`), is the 6-interval window: the RTI
+    loops (one exact QP a step) apply the same controls at every sample, to the QP solver's
+    tolerance (qrqp, active set: round-off; proxqp: eps_abs 1e-9), where without the end cost
+    the short window's differ at the size of the controls. Toward the target q = 0.1 (the
+    double integrator is translation-invariant: the same P about x_ref = (0.1, 0)) the same
+    holds. With P = 0 the loop is the loop without an end cost, to round-off (the QP's
+    pattern holds the end block's structural zeros). P itself is the continuous Riccati
+    solution 2 P_c(0) over 0.4 s (-P_c' = A'P_c + P_c A - P_c B B'P_c / R + Q, P_c(0.4) = 0:
+    the cost integral x'Qx + R u^2 is twice V's 1/2), to the collocation's error."""
+    h, x0 = 0.1, np.array([0.3, -0.2, 0.0])
+    tr = {n: lq_problem(window=n * h).transcribe(ocp.DirectCollocation(N=n, degree=3)) for n in (2, 4, 6)}
+    P = value_hessian(tr[4])
+    A, B = np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]])
+    riccati = solve_ivp(lambda t, p: -(A.T @ p.reshape(2, 2) + p.reshape(2, 2) @ A - p.reshape(2, 2) @ B @ B.T
+                                       @ p.reshape(2, 2) / R + Q).ravel(), (4 * h, 0.0), np.zeros(4),
+                        rtol=1e-12, atol=1e-14)
+    assert np.abs(P[:2, :2] - 2 * riccati.y[:, -1].reshape(2, 2)).max() < 1e-6 * np.abs(P).max()
+    short = {}
+    for qp, tol in (("proxqp", 1e-7), ("qrqp", 1e-12)):
+        long = mpc(tr[6], 5 * h, x0=x0, rti=Rti(qp))
+        bellman = mpc(tr[2], 5 * h, x0=x0, rti=Rti(qp), terminal=lambda k, t: (np.zeros(3), P))
+        short[qp] = mpc(tr[2], 5 * h, x0=x0, rti=Rti(qp))
+        scale = np.abs(long.u).max()
+        print(f"{qp}: Bellman window off the long one by {np.abs(bellman.u - long.u).max() / scale:.1e}, "
+              f"the short one without end cost by {np.abs(short[qp].u - long.u).max() / scale:.1e}")
+        assert np.abs(bellman.u - long.u).max() < tol * scale, qp
+        assert np.abs(short[qp].u - long.u).max() > 0.1 * scale
+    for qp in short:
+        zero = mpc(tr[2], 5 * h, x0=x0, rti=Rti(qp), terminal=lambda k, t: (np.zeros(3), np.zeros((3, 3))))
+        assert np.abs(zero.u - short[qp].u).max() < 1e-13 * scale and np.abs(zero.x - short[qp].x).max() < 1e-14
+    moved = {n: lq_problem(n * h, target=0.1).transcribe(ocp.DirectCollocation(N=n, degree=3)) for n in (2, 6)}
+    long = mpc(moved[6], 5 * h, x0=x0, rti=Rti("qrqp"))
+    bellman = mpc(moved[2], 5 * h, x0=x0, rti=Rti("qrqp"), terminal=lambda k, t: (np.array([0.1, 0.0, 7.0]), P))
+    assert np.abs(bellman.u - long.u).max() < 1e-12 * np.abs(long.u).max()
+
+
+def test_an_end_cost_is_refused_by_name():
+    tr = lq_problem(0.2).transcribe(ocp.DirectCollocation(N=2, degree=3))
+    good = np.diag([1.0, 1.0, 0.0])
+    for x_ref, P, part in ((np.zeros(2), good, "terminal x_ref: 3 finite values for the states ['q:cart'"),
+                           (np.zeros(3), np.eye(2), "terminal P: a finite 3x3 matrix"),
+                           (np.zeros(3), np.triu(np.ones((3, 3))) - np.diag([0, 0, 1.0]), "not symmetric"),
+                           (np.zeros(3), np.diag([1.0, -1e-3, 0.0]), "not positive semidefinite (least eigenvalue -0.001)"),
+                           (np.zeros(3), np.eye(3), "weighs ['work:total'], which the window does not collocate")):
+        with pytest.raises(ocp.ProblemError, match=re.escape(part)):
+            mpc(tr, 0.1, x0=[0.3, 0.0, 0.0], terminal=lambda k, t: (x_ref, P))
+    with pytest.raises(ocp.ProblemError) as e:
+        mpc(tr, 0.1, terminal=np.eye(3), settle=-1)
+    assert "terminal: a function (k, t) -> (x_ref, P)" in str(e.value) and "settle: a whole number" in str(e.value)
 
 
 # -- the shift, a nonlinear plant with a mass error ------------------------------------------

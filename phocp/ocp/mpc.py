@@ -82,7 +82,8 @@ from .solution import OptimizationError, Solution
 from .stagewise import StageQp
 from .transcription import Ipopt, Transcription
 
-__all__ = ["Rti", "ClosedLoop", "mpc", "shrinking", "pinned", "RtiQp", "shift", "blocks", "convexify"]
+__all__ = ["Rti", "ClosedLoop", "mpc", "shrinking", "pinned", "RtiQp", "shift", "blocks", "convexify",
+           "terminal_problems"]
 
 QUIET = {"qrqp": {"print_iter": False, "print_header": False, "print_info": False},
          "ipqp": {"print_iter": False, "print_header": False, "print_info": False},
@@ -272,9 +273,10 @@ class RtiQp:
     """The linearisation of ``tr``'s NLP and the QP solver of ``settings`` (:class:`Rti`),
     made once: :meth:`prepare` linearises at a point (and convexifies the Hessian),
     :meth:`feedback` solves the QP for given variable (and constraint) bounds. Everything
-    is in IPOPT's scaled variables."""
+    is in IPOPT's scaled variables. With ``terminal`` the QP's Hessian has room for a cost
+    on the window's end state (the dense block of ``X[N]``), which :meth:`prepare` adds."""
 
-    def __init__(self, tr: Transcription, settings: Rti = Rti()):
+    def __init__(self, tr: Transcription, settings: Rti = Rti(), terminal: bool = False):
         d, nlp = tr.functions["derivatives"], tr.functions["nlp_p"]
         w, lam = ca.MX.sym("w", tr.layout.n_w), ca.MX.sym("lam_g", len(tr.lbg))
         p = ca.MX.sym("p", tr.nlp.n_p)
@@ -296,8 +298,11 @@ class RtiQp:
         self.projected = _Projected(tr.nlp, tr.settings.compiled, settings.hessian) if convex else None
         part = self.projected.sparsity if convex else self.linearise.sparsity_out(3)
         self.pattern = part + ca.Sparsity.diag(n) if settings.regularization > 0 else part
+        self.end = _End(tr) if terminal else None
+        self.pattern = self.pattern + self.end.sparsity if terminal else self.pattern
         self._into = self._positions(part)
         self._diag = self._positions(ca.Sparsity.diag(n)) if settings.regularization > 0 else None
+        self._end = self._positions(self.end.sparsity) if terminal else None
         sp_a = self.linearise.sparsity_out(1)
         if settings.qp == "hpipm":   # the QP made stage-wise for the Riccati solver
             try:
@@ -324,13 +329,21 @@ class RtiQp:
             out[self._diag] += self.settings.regularization
         return ca.DM(self.pattern, out)
 
-    def prepare(self, w: np.ndarray, lam_g: np.ndarray, time_offset: float = 0.0) -> None:
+    def prepare(self, w: np.ndarray, lam_g: np.ndarray, time_offset: float = 0.0, terminal=None) -> None:
         """Linearise at the scaled point ``w`` with constraint multipliers ``lam_g``, the
-        window starting at the model's time ``time_offset``."""
+        window starting at the model's time ``time_offset``; ``terminal`` ``(x_ref, P)``
+        adds the end cost ``1/2 (x_N - x_ref)' P (x_N - x_ref)`` (:func:`terminal_problems`'
+        conventions; the QP made with ``terminal=True``): its Hessian and gradient, exact."""
         self.w, self.lam_g = w, lam_g
         p = [time_offset] * self.tr.nlp.n_p
         g, J, grad, H = self.linearise(w, lam_g, p)
-        self.point = g, J, grad, self.hessian(w, lam_g, p, H)
+        H = self.hessian(w, lam_g, p, H)
+        if terminal is not None:
+            if self.end is None:
+                raise ProblemError(self.tr.statement.model.name, ["RtiQp: an end cost needs the QP made with "
+                                                                  "terminal=True"])
+            grad, H = self.end.add(w, *terminal, grad, H, self._end)
+        self.point = g, J, grad, H
 
     def feedback(self, lbx: np.ndarray, ubx: np.ndarray, lam_x: np.ndarray | None = None, lbg=None, ubg=None):
         """One QP with variable bounds ``lbx``, ``ubx`` (scaled; constraint bounds ``lbg``,
@@ -356,6 +369,63 @@ class RtiQp:
             stats["success"] = False   # no step: the prepared (shifted) plan is kept
             return self.w, self.lam_g, args.get("lam_x0", np.zeros_like(self.w)), stats
         return self.w + dw, lam_a, lam_x, stats
+
+
+# -- the end cost ---------------------------------------------------------------------------
+def terminal_problems(tr: Transcription, x_ref, P, where: str = "terminal") -> list[str]:
+    """What is wrong with an end cost ``1/2 (x_N - x_ref)' P (x_N - x_ref)`` of ``tr``'s
+    window, one line each: ``x_ref`` the reference end state in the order of
+    ``tr.system.x_names`` (all of them, as ``x0``), ``P`` a symmetric positive semidefinite
+    (nx, nx) matrix on the same states, zero on the rows of the states the window does not
+    collocate (not in ``tr.xc``: the work, integrated afterwards), whose ``x_ref`` is read
+    by nothing."""
+    names, out = list(tr.system.x_names), []
+    n = len(names)
+    x_ref, P = np.asarray(x_ref, float), np.asarray(P, float)
+    if x_ref.shape != (n,) or not np.all(np.isfinite(x_ref)):
+        out.append(f"{where} x_ref: {n} finite values for the states {names}, got shape {x_ref.shape}")
+    if P.shape != (n, n) or not np.all(np.isfinite(P)):
+        out.append(f"{where} P: a finite {n}x{n} matrix on the states {names}, got shape {P.shape}")
+        return out
+    size = max(np.abs(P).max(), np.finfo(float).tiny)
+    if np.abs(P - P.T).max() > 1e-12 * size:
+        out.append(f"{where} P: not symmetric (|P - P'| up to {np.abs(P - P.T).max():.3g})")
+    elif (low := float(np.linalg.eigvalsh(P).min())) < -1e-12 * size:
+        out.append(f"{where} P: not positive semidefinite (least eigenvalue {low:.3g})")
+    free = [names[i] for i in sorted(set(range(n)) - set(map(int, tr.xc))) if np.any(P[i] != 0)]
+    if free:
+        out.append(f"{where} P: weighs {free}, which the window does not collocate (integrated afterwards)")
+    return out
+
+
+class _End:
+    """The end cost in the QP of :class:`RtiQp`: in IPOPT's scaled variables (``x = s w`` on
+    ``X[N]``, the objective ``1 / objective_scale`` of the model's) its Hessian
+    ``diag(s) P diag(s) / objective_scale`` on the dense block of ``X[N]`` (``sparsity``) and
+    its gradient ``diag(s) P (s w_N - x_ref) / objective_scale``, both exact."""
+
+    def __init__(self, tr: Transcription):
+        self.tr, self.idx = tr, np.asarray(tr.layout.X[-1], int)
+        n, m = tr.layout.n_w, len(self.idx)
+        self.sparsity = ca.Sparsity.triplet(n, n, np.repeat(self.idx, m).tolist(), np.tile(self.idx, m).tolist())
+        local = {int(i): k for k, i in enumerate(self.idx)}
+        r, c = self.sparsity.get_triplet()
+        self.r, self.c = np.array([local[i] for i in r]), np.array([local[j] for j in c])
+
+    def add(self, w, x_ref, P, grad, H: ca.DM, positions: np.ndarray):
+        """``(grad, H)`` of the QP with the end cost at ``w`` added (``positions``: where the
+        block's nonzeros sit among ``H``'s)."""
+        problems = terminal_problems(self.tr, x_ref, P)
+        if problems:
+            raise ProblemError(self.tr.statement.model.name, problems)
+        tr, xc = self.tr, np.asarray(self.tr.xc, int)
+        s, os_ = tr.scale[self.idx], tr.objective_scale
+        Pc = 0.5 * (np.asarray(P, float) + np.asarray(P, float).T)[np.ix_(xc, xc)]
+        g = np.array(grad, float).ravel()
+        g[self.idx] += s * (Pc @ (s * w[self.idx] - np.asarray(x_ref, float)[xc])) / os_
+        v = np.array(H.nonzeros())
+        v[positions] += (s[:, None] * Pc * s[None, :] / os_)[self.r, self.c]
+        return ca.DM(g), ca.DM(H.sparsity(), v)
 
 
 # -- the shift ------------------------------------------------------------------------------
@@ -469,13 +539,18 @@ def _checks(tr: Transcription, horizon, plant_system, x0) -> list[str]:
 
 def mpc(problem: Problem | Transcription, horizon: float, method: DirectCollocation | None = None,
         plant=None, x0=None, rti: Rti = Rti(), solver: Ipopt | None = None, guess=None,
-        substeps: int = 4, rtol: float = 1e-10) -> ClosedLoop:
+        substeps: int = 4, rtol: float = 1e-10, terminal=None, settle: int = 0) -> ClosedLoop:
     """Run the plant for ``horizon`` seconds under receding-horizon control of ``problem``
     (module docstring); ``method`` and ``solver`` transcribe it (a Transcription is used as
     it is). ``plant``: the model the loop controls (default the problem's own model), with
     the same states; ``x0``: its start (default the model's); ``rti``: the QP (:class:`Rti`);
-    ``guess``: the first window's initial guess for IPOPT. Raises :class:`ProblemError`
-    naming every reason the loop cannot run."""
+    ``guess``: the first window's initial guess for IPOPT. ``terminal``: the window's end
+    cost, ``fn(k, t) -> (x_ref, P)`` at sample k (the window starting at the model's time
+    t): ``1/2 (x_N - x_ref)' P (x_N - x_ref)`` in the model's units, x_ref and P on all the
+    states of ``system.x_names`` (:func:`terminal_problems`); IPOPT's first window has no
+    end cost, and ``settle`` RTI steps at the start state, before the first sample, bring
+    its solution toward the window's with it. Raises :class:`ProblemError` naming every
+    reason the loop cannot run."""
     tr = problem if isinstance(problem, Transcription) else problem.transcribe(method, solver)
     problems = list(rti.problems())
     plant_h = tr.handover
@@ -483,6 +558,10 @@ def mpc(problem: Problem | Transcription, horizon: float, method: DirectCollocat
         plant_h, more = hand_over(plant, tr.statement.controls)
         problems += more
     problems += _checks(tr, horizon, plant_h.system if plant_h is not None else None, x0)
+    if terminal is not None and not callable(terminal):
+        problems.append(f"terminal: a function (k, t) -> (x_ref, P), got {terminal!r}")
+    if not (isinstance(settle, (int, np.integer)) and settle >= 0) or (settle and terminal is None):
+        problems.append(f"settle: a whole number of RTI steps >= 0 for an end cost (terminal), got {settle!r}")
     if problems:
         raise ProblemError(tr.statement.model.name, problems)
     N, tab = tr.method.N, tr.method.tableau
@@ -491,16 +570,21 @@ def mpc(problem: Problem | Transcription, horizon: float, method: DirectCollocat
     psys = plant_h.system
     x = np.asarray(psys.x0 if x0 is None else x0, float).reshape(-1)
     first = tr.rebound(start=x).solve(guess)
-    qp = RtiQp(tr, rti)
+    qp = RtiQp(tr, rti, terminal=terminal is not None)
+    end = (lambda k: terminal(k, k * h)) if terminal is not None else (lambda k: None)
     step = _plant_step(psys, tab.roots, h, substeps, rtol)
     w, lam_x, lam_g = first.w / tr.scale, first.lam_x, first.lam_g
     L, lbx, ubx = tr.layout, tr.lbx.copy(), tr.ubx.copy()
+    lbx[L.X[0]] = ubx[L.X[0]] = x[tr.xc] / tr.scale[L.X[0]]
+    for _ in range(settle):   # the first window with its end cost, at the start state
+        qp.prepare(w, lam_g, 0.0, end(0))
+        w, lam_g, lam_x, _ = qp.feedback(lbx, ubx, lam_x)
     xs, us, times, samples, predicted = [x], [], [[], []], [], []
     for k in range(K):
         t0 = time.perf_counter()
         if k:
             w, lam_x, lam_g = shift(tr, w, lam_x, lam_g, k * h)
-        qp.prepare(w, lam_g, k * h)
+        qp.prepare(w, lam_g, k * h, end(k))
         t1 = time.perf_counter()
         lbx[L.X[0]] = ubx[L.X[0]] = x[tr.xc] / tr.scale[L.X[0]]
         w, lam_g, lam_x, stats = qp.feedback(lbx, ubx, lam_x)
