@@ -46,14 +46,16 @@ sample (``voltage_bounds``: the orbit's voltage at 65 points a sample). Unconstr
 the LQR (its first move is ``-K_k xi_k`` for any window: tests/test_linear_mpc.py), so
 it differs from it only where a bound is active. Why not :func:`phocp.ocp.mpc` (real-time
 iteration on the nonlinear collocation model; measured on this flight by
-benchmarks/robird_rti.py, results/benchmarks/robird_rti.json): ``ocp.Problem`` has no cost
-on the window's end state, and without one a finite window does not hold the rotor's
-divergence (1.38 a beat). With the same gust, weights and samples (N = 20 a beat, degree 3,
-the tracking cost on the orbit's states, 0-40 V at the collocation points) the deviation
-after the gust grew 1.19 a beat over beats 3-10 with a window of one beat (0.3 s a step)
-and 1.08 a beat with two (1.1 s a step, proxqp 0.8 s of it on the 3000-variable QP; load 7
-on 2 cores): 50 beats are 1000 steps. It would also fly its own plant loop: its control is
-the collocation's polynomial over a sample, which a held Controller cannot apply.
+benchmarks/robird_rti.py, results/benchmarks/robird_rti.json, 10 beats): without a cost on
+the window's end state a finite window does not hold the rotor's divergence (1.38 a beat):
+with the same gust, weights and samples (N = 20 a beat, degree 3, the tracking cost on the
+orbit's states, 0-40 V at the collocation points) the deviation after the gust grew 1.19 a
+beat over beats 3-10 with a window of one beat and 1.08 a beat with two. With the LQR's
+Riccati solution as its end cost (``ocp.mpc(terminal=)``) and the convexified Hessian, a
+one-beat window holds it, decaying at the LQR's rate (0.91 a beat over beats 3-10) from a
+larger deviation; but a step takes about 0.3 s, and 50 beats are 1000 steps: too slow for
+this run (it would also fly its own plant loop: its control is the collocation's
+polynomial over a sample, which a held Controller cannot apply).
 
 Measured: the multipliers (``open_loop_multipliers``, ``closed_loop_multipliers``, the
 modes named by ``floquet.summary()``), the deviation at each beat's start

@@ -22,7 +22,24 @@ makes one step of real-time iteration (Diehl, Bock & Schloeder 2005, SIAM J Cont
   and the first interval's control polynomial drives the plant for one sample.
 
 On a linear-quadratic problem one such step is the exact solution of the window's QP, so
-the loop is then exactly linear-quadratic MPC. The plant is another model with the same
+the loop is then exactly linear-quadratic MPC. The window may end in a cost on its end
+state, ``mpc(..., terminal=fn)``, ``fn(k, t) -> (x_ref, P)`` at sample k (the window
+starting at the model's time t): ``1/2 (x_N - x_ref)' P (x_N - x_ref)``, x_ref and P on
+all the states of ``system.x_names`` (P zero on those the window does not collocate),
+refused by name when P is not symmetric positive semidefinite (:func:`terminal_problems`),
+the value of what lies beyond the window (an LQR's Riccati solution). It is exact in the
+SQP: in IPOPT's scaled variables (x = s w) its Hessian ``diag(s) P diag(s) /
+objective_scale`` joins the QP's on the block of ``X[N]`` and its gradient ``diag(s) P (x_N
+- x_ref) / objective_scale`` the QP's, so RTI is SQP on the NLP plus the end cost. On the
+linear-quadratic problem a window of 2 intervals whose end cost is the optimal value of
+the 4 that follow applies the 6-interval window's controls to round-off (Bellman's
+principle, tests/test_ocp_mpc.py). IPOPT solves the first window without its end cost;
+the first sample's QP is the first SQP step with it, and ``settle`` RTI steps at the start
+state before it converge the first window further (on robird's flight, whose first window
+ends 1.7 rad/s off the LQR's orbit in the rotor's speed, the first control moves 0.11 V
+in the first step, then 1.2e-3 V, 1e-4 V: about 15 times less a step).
+
+The plant is another model with the same
 states (a mass error), integrated under the applied control polynomial (CVODES on the
 explicit form where the system has few unknowns, as :func:`phocp.simulate` chooses; IDAS
 on the DAE otherwise).
