@@ -31,13 +31,12 @@ it: after the 0.25 m/s gust the deviation grows x1.19 a beat with a window of on
 with two. With the LQR's end cost the window sees what lies beyond it, and with the
 convexified Lagrangian Hessian one RTI step a sample holds the flight: x0.91 a beat over
 beats 3-10, the LQR's and linear MPC's rate over the same beats (0.92), from a larger
-deviation (0.63 at beat 3 against their 0.40: the first windows after the gust move less
-than the LQR), 0.3 s a step. With the objective's Hessian the same end cost gives an
-erratic loop (x1.00 a beat, 0.31-0.61 from beat 3): the end cost pulls the end state hard
-and the step without the dynamics' curvature weighed by their multipliers is then far
-from Newton's (in a side run, not recorded here, a third such step at a beat's start moved
-the voltage up to 7.6 V from the first step's, against at most 0.23 V with the convexified
-Hessian). At 0.5 m/s, where the LQR and linear MPC first halve the deviation and then
+deviation (0.63 at beat 3 against their 0.40), 0.27 s a step (proxqp 0.20 s of it). With
+the objective's Hessian the same end cost gives an erratic loop (x1.00 a beat, 0.31-0.62
+from beat 3): the end cost pulls the end state hard and the step without the dynamics'
+curvature weighed by their multipliers is then far from Newton's (in a side run, not
+recorded here, a third such step at a beat's start moved the voltage up to 7.6 V from the
+first step's, against at most 0.23 V with the convexified Hessian). At 0.5 m/s, where the LQR and linear MPC first halve the deviation and then
 lose the flight over 50 beats (robird_hold's summary), the nonlinear loop brings it from
 1.8 (beat 2) to 0.77 (beat 4) and then drifts up x1.04 a beat to beat 10 (the LQR x1.02):
 ten beats do not tell whether it would be lost as theirs is, and its voltage leaves 0-40 V
@@ -170,7 +169,8 @@ def fly(sol, x0, lqr, advance, beats: int, window_beats: int, hessian: str, term
     dev = rh.per_beat(loop.result, lqr, advance)
     v = loop.result["motor/motor/voltage"]
     row.update(deviation_per_beat=[float(d) for d in dev], factor_per_beat_after_gust=rh.rate(dev, after, beats),
-               factor_beats=[after, beats], factor_per_beat_late=rh.rate(dev, after + 1, beats), voltage_least_V=float(v.min()), voltage_peak_V=float(v.max()),
+               factor_beats=[after, beats], factor_per_beat_late=rh.rate(dev, after + 1, beats),
+               voltage_least_V=float(v.min()), voltage_peak_V=float(v.max()),
                step_ms=1e3 * float(np.median(loop.step_time_s)), prepare_ms=1e3 * float(np.median(loop.prepare_time_s)),
                qp_ms=1e3 * float(np.median(loop.qp_time_s)), qp_failures=int((~loop.qp_success).sum()),
                first_window=loop.first.stats.status, wall_s=time.perf_counter() - t0)

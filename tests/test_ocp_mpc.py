@@ -245,7 +245,8 @@ def test_an_end_cost_is_refused_by_name():
     for x_ref, P, part in ((np.zeros(2), good, "terminal x_ref: 3 finite values for the states ['q:cart'"),
                            (np.zeros(3), np.eye(2), "terminal P: a finite 3x3 matrix"),
                            (np.zeros(3), np.triu(np.ones((3, 3))) - np.diag([0, 0, 1.0]), "not symmetric"),
-                           (np.zeros(3), np.diag([1.0, -1e-3, 0.0]), "not positive semidefinite (least eigenvalue -0.001)"),
+                           (np.zeros(3), np.diag([1.0, -1e-3, 0.0]),
+                            "not positive semidefinite (least eigenvalue -0.001)"),
                            (np.zeros(3), np.eye(3), "weighs ['work:total'], which the window does not collocate")):
         with pytest.raises(ocp.ProblemError, match=re.escape(part)):
             mpc(tr, 0.1, x0=[0.3, 0.0, 0.0], terminal=lambda k, t: (x_ref, P))

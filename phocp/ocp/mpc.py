@@ -613,7 +613,8 @@ def mpc(problem: Problem | Transcription, horizon: float, method: DirectCollocat
         x = Xk[-1]
     name = (plant or tr.statement.model).name
     return _closed_loop(name, plant_h, tr, h, xs, np.array(us), np.array(predicted), first, times, samples,
-                        f"MPC by real-time iteration, window {float(tr.statement.horizon)} s, N = {tr.method.N}")
+                        f"MPC by real-time iteration, window {float(tr.statement.horizon)} s, N = {tr.method.N}"
+                        + (", an end cost on x_N" if terminal is not None else ""))
 
 
 # -- the shrinking horizon ------------------------------------------------------------------
