@@ -205,7 +205,8 @@ def test_an_end_cost_of_the_tail_s_value_is_bellman_s_principle():
     intervals whose end cost is the optimal value of the 4 intervals that follow,
     1/2 x' P x (P from QP solutions, :func:`value_hessian`), is the 6-interval window: the RTI
     loops (one exact QP a step) apply the same controls at every sample, to the QP solver's
-    tolerance (qrqp, active set: round-off; proxqp: eps_abs 1e-9), where without the end cost
+    tolerance (qrqp, active set: round-off; proxqp: eps_abs 1e-9; hpipm on the stage-wise
+    QP, where the end cost is the last stage's: interior point, 1e-7), where without the end cost
     the short window's differ at the size of the controls. Toward the target q = 0.1 (the
     double integrator is translation-invariant: the same P about x_ref = (0.1, 0)) the same
     holds. With P = 0 the loop is the loop without an end cost, to round-off (the QP's
@@ -221,7 +222,7 @@ def test_an_end_cost_of_the_tail_s_value_is_bellman_s_principle():
                         rtol=1e-12, atol=1e-14)
     assert np.abs(P[:2, :2] - 2 * riccati.y[:, -1].reshape(2, 2)).max() < 1e-6 * np.abs(P).max()
     short = {}
-    for qp, tol in (("proxqp", 1e-7), ("qrqp", 1e-12)):
+    for qp, tol in (("proxqp", 1e-7), ("hpipm", 1e-7), ("qrqp", 1e-12)):
         long = mpc(tr[6], 5 * h, x0=x0, rti=Rti(qp))
         bellman = mpc(tr[2], 5 * h, x0=x0, rti=Rti(qp), terminal=lambda k, t: (np.zeros(3), P))
         short[qp] = mpc(tr[2], 5 * h, x0=x0, rti=Rti(qp))
