@@ -10,37 +10,40 @@ as robird_flight's (Legendre, degree 3) with 20 intervals a beat (one a sample, 
 states from the re-simulated orbit's (tabulated at 960 points a beat, interpolated
 linearly; the rotor angle advanced a beat; the pitch from the quaternion, the chart's
 body-frame rotation vector's y in this mirror-symmetric flight) and of the voltage from
-the trim's, the voltage bounded to 0-40 V at the collocation points; RTI with proxqp and
-the objective's Hessian ("objective", Gauss-Newton-like) or the Lagrangian's made convex
-("project"); the plant the gusted model, flown ``--beats`` beats from the trim's start.
-The end cost (:func:`end_cost`): at the window's end phase, the LQR's Riccati P taken to
-the window's end state through the chart's Jacobian there (the quaternion's rotation
-vector) and from the LQR's sum over samples to the window's integral over time (``2 h``),
-about the re-simulated orbit at that phase; the first window settled by ``SETTLE`` = 3 RTI
-steps (IPOPT solves it without the end cost: its end is 1.7 rad/s off the orbit in the
-rotor's speed; the first control then moves 0.11 V, 1.2e-3 V, 1e-4 V in successive steps,
-so three leave it ~1e-5 V from converged). Recorded: the deviation at each beat's start
-in robird_hold's units (its ``per_beat``, the LQR's chart), its factor a beat after the
-gust (beats 3-10) and late (4-10), the voltage's range, the median times of a step, its
-shift and linearisation and its QP, the QP failures, or the error that stopped a run; and
-robird_hold's own LQR and linear MPC over the same beats (read from its summary).
+the trim's, the voltage bounded to 0-40 V at the collocation points; RTI with the QP
+solver hpipm on the stage-wise QP (:mod:`phocp.ocp.stagewise`; proxqp on the whole QP in
+two rows, for its times and its accuracy) and the objective's Hessian ("objective",
+Gauss-Newton-like) or the Lagrangian's made convex ("project"); the plant the gusted
+model, flown ``--beats`` beats from the trim's start. The end cost (:func:`end_cost`): at
+the window's end phase, the LQR's Riccati P taken to the window's end state through the
+chart's Jacobian there (the quaternion's rotation vector) and from the LQR's sum over
+samples to the window's integral over time (``2 h``), about the re-simulated orbit at that
+phase; the first window settled by ``SETTLE`` = 3 RTI steps (IPOPT solves it without the
+end cost: its end is 1.7 rad/s off the orbit in the rotor's speed; the first control then
+moves 0.11 V, 1.2e-3 V, 1e-4 V in successive steps, so three leave it ~1e-5 V from
+converged). Recorded: the deviation at each beat's start in robird_hold's units (its
+``per_beat``, the LQR's chart), its factor a beat after the gust (beats 3-10) and late
+(4-10), the voltage's range, the median times of a step, its shift and linearisation and
+its QP, the QP failures, or the error that stopped a run; and robird_hold's own LQR and
+linear MPC over the same beats (read from its summary, its full run).
 
 Without an end cost a finite window sees the rotor's divergence (1.38 a beat) only within
 it: after the 0.25 m/s gust the deviation grows x1.19 a beat with a window of one beat
-(with either Hessian: the Hessian changes the steps, not what they converge to) and x1.08
-with two. With the LQR's end cost the window sees what lies beyond it, and with the
-convexified Lagrangian Hessian one RTI step a sample holds the flight: x0.91 a beat over
-beats 3-10, the LQR's and linear MPC's rate over the same beats (0.92), from a larger
-deviation (0.63 at beat 3 against their 0.40), 0.27 s a step (proxqp 0.20 s of it). With
-the objective's Hessian the same end cost gives an erratic loop (x1.00 a beat, 0.31-0.62
-from beat 3): the end cost pulls the end state hard and the step without the dynamics'
-curvature weighed by their multipliers is then far from Newton's (in a side run, not
-recorded here, a third such step at a beat's start moved the voltage up to 7.6 V from the
-first step's, against at most 0.23 V with the convexified Hessian). At 0.5 m/s, where the LQR and linear MPC first halve the deviation and then
-lose the flight over 50 beats (robird_hold's summary), the nonlinear loop brings it from
-1.8 (beat 2) to 0.77 (beat 4) and then drifts up x1.04 a beat to beat 10 (the LQR x1.02):
-ten beats do not tell whether it would be lost as theirs is, and its voltage leaves 0-40 V
-between the collocation points (to -1.7 V: the bound holds at the points only).
+(with either Hessian) and x1.08 with two. With the LQR's end cost the window sees what
+lies beyond it, and one RTI step a sample holds the flight: x0.91 a beat over beats 3-10
+with the convexified Hessian, the LQR's and linear MPC's rate over the same beats (0.92),
+from a larger deviation (0.63 at beat 3 against their 0.40; 0.33 at beat 10 against 0.22),
+the voltage in 1.4-37.1 V, 72 ms a step with hpipm (its QP 4 ms; the rest the
+linearisation and the Hessian's projection), 0.25 s with proxqp (its QP 0.19 s) on the
+same loop. With the objective's Hessian the end cost holds it too (x0.91, less regularly:
+0.32-0.67 from beat 3) through hpipm, but not through proxqp, whose solutions of that QP
+(no curvature on most collocation variables, a heavy end block) leave the loop erratic
+(x1.00). At 0.5 m/s, where the LQR and linear MPC first halve the deviation and then lose
+the flight over 50 beats (robird_hold's summary), the nonlinear loop brings it from 1.8
+(beat 2) to 0.77 (beat 4) and then holds it at 0.86-0.94 to beat 10 (x1.02 a beat late,
+the LQR's x1.02): ten beats do not tell whether it would be lost as theirs is, and its
+voltage leaves 0-40 V between the collocation points (to -1.7 V: the bound holds at the
+points only).
 
 The window's model is the N = 20 collocation, whose orbit is not quite the re-simulated
 one it tracks (by beat 1, before the gust, the loop is 0.026 Bryson units off it without
@@ -49,7 +52,7 @@ tracking cost reads states through ``Signals.state``; the plant is integrated as
 ``phocp.simulate`` chooses for this system (CVODES on the explicit form: IDAS on the DAE
 failed its consistent start at the rotor's speed peak).
 
-    python benchmarks/robird_rti.py [--beats 10] [--cases 0 1 2 3 4 5] [--quick] [--out results/benchmarks/robird_rti.json]
+    python benchmarks/robird_rti.py [--beats 10] [--cases 0 1 2 3 4 5 6 7] [--quick] [--out results/benchmarks/robird_rti.json]
 """
 from __future__ import annotations
 
@@ -74,10 +77,13 @@ import robird_hold as rh  # noqa: E402
 
 ORBIT_SAMPLES = 960
 SETTLE = 3   # RTI steps on the first window with its end cost: the voltage to ~1e-5 V of the converged (docstring)
-# the loops flown: (window in beats, the QP's Hessian, the LQR's end cost or none, the gust in m/s)
-CASES = ((1, "objective", False, rh.GUST["peak_m_s"]), (2, "objective", False, rh.GUST["peak_m_s"]),
-         (1, "project", False, rh.GUST["peak_m_s"]), (1, "objective", True, rh.GUST["peak_m_s"]),
-         (1, "project", True, rh.GUST["peak_m_s"]), (1, "project", True, rh.STRONG_GUST_M_S))
+# the loops flown: (window in beats, the QP's Hessian, the LQR's end cost or none, the gust in m/s,
+# the QP solver: hpipm on the stage-wise QP, proxqp on the whole for its times)
+GUST, STRONG = rh.GUST["peak_m_s"], rh.STRONG_GUST_M_S
+CASES = ((1, "objective", False, GUST, "hpipm"), (2, "objective", False, GUST, "hpipm"),
+         (1, "project", False, GUST, "hpipm"), (1, "objective", True, GUST, "hpipm"),
+         (1, "project", True, GUST, "hpipm"), (1, "project", True, STRONG, "hpipm"),
+         (1, "project", True, GUST, "proxqp"), (1, "objective", True, GUST, "proxqp"))
 
 
 def reference(sol, x0) -> tuple[dict, callable]:
@@ -151,15 +157,16 @@ def end_cost(lqr, advance: dict, beats: int):
     return fn
 
 
-def fly(sol, x0, lqr, advance, beats: int, window_beats: int, hessian: str, terminal: bool, peak: float) -> dict:
+def fly(sol, x0, lqr, advance, beats: int, window_beats: int, hessian: str, terminal: bool, peak: float,
+        qp: str) -> dict:
     """One closed loop: the row of the record (or the error that stopped it)."""
     tr = window(sol, x0, window_beats)
     row = {"window_beats": window_beats, "hessian": hessian, "end_cost": "periodic LQR" if terminal else None,
-           "gust_m_s": peak, "n_variables": tr.layout.n_w}
+           "gust_m_s": peak, "qp": qp, "n_variables": tr.layout.n_w}
     after = rh.GUST["start_beat"] + rh.GUST["beats"] + 1
     t0 = time.perf_counter()
     try:
-        loop = ocp.mpc(tr, beats * rh.PERIOD, plant=plant(peak), x0=x0, rti=ocp.Rti(qp="proxqp", hessian=hessian),
+        loop = ocp.mpc(tr, beats * rh.PERIOD, plant=plant(peak), x0=x0, rti=ocp.Rti(qp=qp, hessian=hessian),
                        guess=sol,
                        terminal=end_cost(lqr, advance, window_beats) if terminal else None,
                        settle=SETTLE if terminal else 0)
