@@ -33,7 +33,7 @@ it: after the 0.25 m/s gust the deviation grows x1.19 a beat with a window of on
 lies beyond it, and one RTI step a sample holds the flight: x0.91 a beat over beats 3-10
 with the convexified Hessian, the LQR's and linear MPC's rate over the same beats (0.92),
 from a larger deviation (0.63 at beat 3 against their 0.40; 0.33 at beat 10 against 0.22),
-the voltage in 1.4-37.1 V, 72 ms a step with hpipm (its QP 4 ms; the rest the
+the voltage in 1.4-37.1 V, 71 ms a step with hpipm (its QP 4 ms; the rest the
 linearisation and the Hessian's projection), 0.25 s with proxqp (its QP 0.19 s) on the
 same loop. With the objective's Hessian the end cost holds it too (x0.91, less regularly:
 0.32-0.67 from beat 3) through hpipm, but not through proxqp, whose solutions of that QP

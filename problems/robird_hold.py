@@ -53,7 +53,7 @@ orbit's states, 0-40 V at the collocation points) the deviation after the gust g
 beat over beats 3-10 with a window of one beat and 1.08 a beat with two. With the LQR's
 Riccati solution as its end cost (``ocp.mpc(terminal=)``) and the convexified Hessian, a
 one-beat window holds it, decaying at the LQR's rate (0.91 a beat over beats 3-10) from a
-larger deviation; but a step takes 72 ms (hpipm on the stage-wise QP), and 50 beats are
+larger deviation; but a step takes 71 ms (hpipm on the stage-wise QP), and 50 beats are
 1000 steps, over a minute a gust: too slow for this run (it would also fly its own plant
 loop: its control is the collocation's polynomial over a sample, which a held Controller
 cannot apply).
