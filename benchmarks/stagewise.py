@@ -4,7 +4,8 @@
 Per N (10, and bat_turn's own 40): the cold IPOPT solve from the hand profiles and the warm
 IPOPT re-solve of the problem with its start moved by ``--dx`` (scaled), medians of
 ``--repeats``; then ``--steps`` RTI steps at that moved state (projected Hessian): the
-median step (linearisation + projection + QP), its parts, the QP's hpipm iterations and
+first QP (its stage-wise form made in it), the median of the other steps (linearisation +
+projection + QP) and of their parts, the QP's hpipm iterations and
 success, and after each step the distance (max, scaled) to IPOPT's moved optimum; in the
 same run one step's QP by IPOPT (``Rti("nlpsol")``: the QP as it is, not stage-wise) as the
 QP's baseline; and the NLP itself made stage-wise (``StageNlp``) solved cold by IPOPT and
@@ -19,14 +20,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
 from pathlib import Path
 
+if __name__ == "__main__":   # one BLAS thread, before numpy loads (as benchmarks/mpc.py); not when a test imports it
+    for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_v, "1")
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import mpc as mpc_bench  # noqa: E402  first: it sets one BLAS thread before numpy loads (and the problems' paths)
+sys.path[:0] = [str(ROOT / "benchmarks"), str(ROOT / "problems")]
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
@@ -63,9 +68,7 @@ def bat_row(N: int, dx: float, steps: int, repeats: int, fatrop_iterations: int)
            "ipopt_cold_iterations": cold[-1].stats.iterations,
            "ipopt_warm_ms": _median_ms([c.stats.solve_time_s for c in warm]),
            "ipopt_warm_iterations": warm[-1].stats.iterations}
-    t = time.perf_counter()
     q = RtiQp(tr, Rti("hpipm", "project"))
-    row["stagewise_build_s"] = time.perf_counter() - t
     w, lam_g, lam_x = sol.w / tr.scale, sol.lam_g, sol.lam_x
     prep, qp, ok, iters, dist = [], [], [], [], []
     for _ in range(steps):
@@ -82,7 +85,8 @@ def bat_row(N: int, dx: float, steps: int, repeats: int, fatrop_iterations: int)
     t = time.perf_counter()
     for _ in range(5):
         st.condense(H, J, q.point[2], tr.lbg - g, lbx - q.w)
-    row.update(step_ms=_median_ms(np.add(prep, qp)), prepare_ms=_median_ms(prep), qp_ms=_median_ms(qp),
+    row.update(first_qp_ms=1e3 * qp[0], step_ms=_median_ms(np.add(prep, qp)[1:]), prepare_ms=_median_ms(prep[1:]),
+               qp_ms=_median_ms(qp[1:]),
                condense_ms=1e3 * (time.perf_counter() - t) / 5,
                hpipm_iterations=iters, qp_success=f"{sum(ok)}/{steps}", distance_to_ipopt=dist)
     ref = RtiQp(tr, Rti("nlpsol", "project"))
@@ -121,6 +125,11 @@ def cold_rows(tr, sol, fatrop_iterations: int) -> dict:
     return out
 
 
+def _bat_loop() -> dict:
+    import mpc as mpc_bench   # benchmarks/mpc.py's loop (it sets the BLAS threads only where unset)
+    return mpc_bench.bat_loop(10, Rti("hpipm", "project"))
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, nargs="+", default=[10, 40])
@@ -132,7 +141,7 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     out = {"casadi": ca.__version__, "python": platform.python_version(), "machine": platform.machine(),
            "bat": [bat_row(N, args.dx, args.steps, args.repeats, args.fatrop_iterations) for N in args.n],
-           "bat_loop": mpc_bench.bat_loop(10, Rti("hpipm", "project"))}
+           "bat_loop": _bat_loop()}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(out, indent=1))
     return out

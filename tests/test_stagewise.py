@@ -90,3 +90,23 @@ def test_the_stage_wise_nlp_has_the_nlps_optimum(kind):
         assert S.stats()["success"], name
         assert np.abs(st.unlift(np.array(r["x"]).ravel()) - w).max() < tol, name
 
+
+
+def test_the_committed_benchmark_is_what_the_code_gives():
+    """results/benchmarks/stagewise.json's N = 10 row, re-run with fewer steps (its times are
+    the machine's and not compared): the same stages, every QP solved, the same first step
+    (its distance to IPOPT's moved optimum, to 1e-5: the solvers' tolerances), and IPOPT on
+    the stage-wise NLP back at the original's optimum from the cold guess."""
+    import json
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(root / "benchmarks"))
+    import stagewise as bench
+    saved = next(r for r in json.loads((root / "results" / "benchmarks" / "stagewise.json").read_text())["bat"]
+                 if r["N"] == 10)
+    row = bench.bat_row(10, saved["start_moved_by"], steps=2, repeats=1, fatrop_iterations=3)
+    assert row["stages"] == saved["stages"] and row["qp_success"] == "2/2"
+    assert row["distance_to_ipopt"][0] == pytest.approx(saved["distance_to_ipopt"][0], rel=1e-5)
+    nlp = row["stagewise_nlp"]["ipopt"]
+    assert nlp["success"] and nlp["objective_over_original"] == pytest.approx(1.0, abs=1e-8)

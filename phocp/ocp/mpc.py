@@ -56,16 +56,16 @@ the projected Hessian shrinks its error by only about 0.4 % a step (``benchmarks
 refused by every convex QP solver.
 
 What a step costs (``benchmarks/mpc.py``, results/benchmarks/mpc.json, medians of one
-run): on the falling cat of the tests (336 variables) 2.3 ms with proxqp (1.8 ms with the
+run): on the falling cat of the tests (336 variables) 2.1 ms with proxqp (1.8 ms with the
 exact Hessian) against 6.5 ms for IPOPT re-solving the window warm; on bat_turn's NLP
 (N = 10, 1237 variables) the linearisation and projection take 3-9 ms, but the convex QP
-takes proxqp 1.4 s and IPOPT on the QP 0.09-0.11 s, against 56-71 ms for IPOPT re-solving
+takes proxqp 1.4 s and IPOPT on the QP 0.10-0.11 s, against 56-63 ms for IPOPT re-solving
 the moved problem warm. Made stage-wise for hpipm (``Rti("hpipm")``,
-``benchmarks/stagewise.py``, results/benchmarks/stagewise.json) the step takes 31 ms at
-N = 10 (its QP 28 ms: 13-14 interior-point iterations on stages of 47 states and 42
-controls) and 189 ms at bat_turn's N = 40 (4897 variables; 18-20 iterations), half of
-IPOPT's warm re-solve in the same run (57 ms and 377 ms): the 20 ms goal is not reached,
-each iteration being the Riccati factorisation of those 89-wide stages. The exact Hessian
+``benchmarks/stagewise.py``, results/benchmarks/stagewise.json) the step takes 16 ms at
+N = 10 (its QP 13 ms: 13-15 interior-point iterations on stages of 23 states and 42
+controls) and 87 ms at bat_turn's N = 40 (4897 variables; 18-20 iterations), a quarter of
+IPOPT's warm re-solve in the same run (54 ms and 337 ms): the 20 ms goal holds at N = 10,
+not at N = 40, each iteration being a Riccati sweep over the stages. The exact Hessian
 does not help: hpipm fails on it (its reduced Hessian is indefinite off the optimum).
 
 Window k starts at the model's time k h: the NLP's one parameter, its time offset
@@ -122,7 +122,7 @@ class Rti:
     which solved every QP of ``benchmarks/mpc.py``'s arm loop and bat_turn's projected QP;
     "hpipm", the Riccati interior-point solver on the QP made stage-wise
     (:mod:`phocp.ocp.stagewise`; Legendre roots), which a long window wants: bat_turn's QP
-    at N = 10 in 27 ms against proxqp's 1.4 s; "qrqp", "qpoases", "osqp", "ipqp", "highs",
+    at N = 10 in 13 ms against proxqp's 1.4 s; "qrqp", "qpoases", "osqp", "ipqp", "highs",
     "daqp", or "nlpsol": IPOPT on the QP), the
     ``hessian`` of the QP, a ``regularization`` added to its diagonal, and further solver
     ``options`` as ``((name, value), ...)``. The NLP's Hessian of the Lagrangian is a sum of

@@ -37,11 +37,12 @@ unknowns are controls of their stage, their rows its own): a
 ``x_{k+1} - F(x_k, u_k)`` as fatrop reads them.
 
 What it does on bat_turn (``benchmarks/stagewise.py``, results/benchmarks/stagewise.json):
-the stage-wise QP takes hpipm 13-14 iterations at N = 10 and 18-20 at N = 40, stages of 47
-states (17 grid states, 12 periodicity sums, 18 jerk copies) and 42 controls; the
-stage-wise NLP is slower for IPOPT than the original (its copies and sums fill MUMPS's
-factor) and fatrop does not converge on it in 200 iterations (it stalls about 1e-2 from
-IPOPT's optimum, 1e-8 above it in the objective).
+the stage-wise QP takes hpipm 13-15 iterations at N = 10 and 18-20 at N = 40, on stages of
+23 states (17 grid states and 6 jerk combinations, one per control; the periodicity is the
+last stage's, the start being fixed) and 42 controls (6 controls and 8 slacks at 3 roots);
+the stage-wise NLP (47 states, 105 controls a stage) is slower for IPOPT than the original
+(its copies and sums fill MUMPS's factor) and fatrop does not converge on it in 200
+iterations (it stalls about 1e-2 from IPOPT's optimum, 1e-8 above it in the objective).
 """
 from __future__ import annotations
 
