@@ -177,7 +177,7 @@ class _Form:
         cross = ~glob[hr] & ~glob[hc] & (zs[hr] != zs[hc])   # the Hessian between stages: low rank, constant
         self.cross, self.cross_values = np.flatnonzero(cross), np.array(Hz.nonzeros())[cross]
         combos, Hk = _couplings(zs, hr[cross], hc[cross], self.cross_values)
-        plan = _Plan(zs, zr, N, ar, ac, hr[~cross], hc[~cross], combos)
+        plan = _Plan(zs, zr, N, self.az_sp.size1(), ar, ac, hr[~cross], hc[~cross], combos)
         stage = np.where(glob[ac], -1, zs[ac])
         e = np.array(spread(plan, ar, stage, lambda q, k: plan.at(ac[q], k)) + plan.constants, dtype=float)
         self.a_sp, order = _pattern(len(plan.bounds), plan.n, e[:, 0].astype(int), e[:, 1].astype(int))
@@ -228,12 +228,15 @@ class _Form:
 
 class _Plan:
     """Where each variable sits in the stage-wise problem and what each of its rows is:
-    for variables with stages ``zs`` (-1 for a global) and roles ``zr``, rows reading the
-    variables ``(ar, ac)`` and a Hessian coupling ``(hr, hc)`` (both triangles).
+    for variables with stages ``zs`` (-1 for a global) and roles ``zr``, ``nrow`` rows reading
+    the variables ``(ar, ac)``, a Hessian coupling ``(hr, hc)`` (both triangles; each pair
+    carried as a copy of the earlier variable) and ``couplings`` carried as combinations
+    (:func:`_couplings`).
 
     The variables are ordered stage by stage, ``x_k`` (the grid states a gap reaches, the
-    globals' copies, the carried copies, the partial sums) then ``u_k``; ``pos`` maps
-    ``("z", i)``, ``("g", i, k)``, ``("c", i, k)``, ``("s", r, k)`` to a position, ``home``
+    globals' copies, the carried copies, the partial sums, the couplings' combinations) then
+    ``u_k``; ``pos`` maps ``("z", i)``, ``("g", i, k)``, ``("c", i, k)``, ``("s", r, k)``,
+    ``("k", coupling, q, k)`` to a position, ``home``
     each variable to where it is bounded and read at its own stage. ``rows`` lists the rows
     in hpipm's order (gaps into ``x_{k+1}``, then stage k's own rows) as ``(kind, r, k)``:
     "gap" (row r, sign turned), "sum" (a partial sum's step: stage k's part of row r),
@@ -241,10 +244,9 @@ class _Plan:
     ``constants`` the entries no row of the problem gives (the -1 of a gap, a copy's
     terms, a partial sum's), ``bounds`` per row ``(r, sign)`` or ``(None, 0)``."""
 
-    def __init__(self, zs, zr, N, ar, ac, hr, hc, couplings=()):
+    def __init__(self, zs, zr, N, nrow, ar, ac, hr, hc, couplings=()):
         glob = zr == _ROLES["global"]
         self.couplings = couplings
-        nrow = int(ar.max()) + 1 if len(ar) else 0
         row_stages = [sorted(set(zs[ac[(ar == r) & ~glob[ac]]])) for r in range(nrow)]
         claimed, gap_rows = {}, set()                                 # state var -> its gap row
         for r, S in enumerate(row_stages):
@@ -399,7 +401,7 @@ class StageNlp:
         ar, ac = (np.array(v, int) for v in d["jac_g"].sparsity_out(1).get_triplet())
         hu = d["hess_lag"].sparsity_out(0)
         hr, hc = (np.array(v, int) for v in hu.get_triplet())
-        self.plan = plan = _Plan(stage, role, tr.method.N, ar, ac, np.r_[hr, hc], np.r_[hc, hr])
+        self.plan = plan = _Plan(stage, role, tr.method.N, len(tr.lbg), ar, ac, np.r_[hr, hc], np.r_[hc, hr])
         glob = plan.glob
         A, B = nlp.A.tocoo(), nlp.B.tocoo()
         phi_stage = np.concatenate([np.repeat(_instance_stages(b, stage), b.n_out) for b in nlp.blocks]) \
