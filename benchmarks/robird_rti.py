@@ -19,9 +19,7 @@ the window's end phase, the LQR's Riccati P taken to the window's end state thro
 chart's Jacobian there (the quaternion's rotation vector) and from the LQR's sum over
 samples to the window's integral over time (``2 h``), about the re-simulated orbit at that
 phase; the first window settled by ``SETTLE`` = 3 RTI steps (IPOPT solves it without the
-end cost: its end is 1.7 rad/s off the orbit in the rotor's speed; the first control then
-moves 0.11 V, 1.2e-3 V, 1e-4 V in successive steps, so three leave it ~1e-5 V from
-converged). Recorded: the deviation at each beat's start in robird_hold's units (its
+end cost, which the first steps then add). Recorded: the deviation at each beat's start in robird_hold's units (its
 ``per_beat``, the LQR's chart), its factor a beat after the gust (beats 3-10) and late
 (4-10), the voltage's range, the median times of a step, its shift and linearisation and
 its QP, the QP failures, or the error that stopped a run; and robird_hold's own LQR and

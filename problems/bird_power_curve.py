@@ -58,7 +58,9 @@ stalls as much is not checked in a source, and the rigid arm wing is the likelie
 
 Validation (bands, and why):
 - minimum-power speed (the curve's least point, refined by the parabola through it and its
-  neighbours) against Pennycuick's least-power speed (:func:`phocp.results.flight.least_power_speed`):
+  neighbours; at 8 m/s the lower neighbour, 7 m/s, is on the stalled gait, so the vertex,
+  8.46 m/s, leans high: the grid's 8 m/s gives 1.38 and 1.14 in the two rows, in band as
+  well) against Pennycuick's least-power speed (:func:`phocp.results.flight.least_power_speed`):
   band 0.6-1.6. The ideal counts no body drag and a flat profile drag; the model's profile
   drag rises with the lift coefficient (thin-airfoil polar), which moves the minimum to
   higher speed, its unsteady and stalled strips at slow speed likewise;

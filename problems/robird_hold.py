@@ -235,7 +235,7 @@ def main(argv=None) -> dict:
         advance = {"theta:motor": 2 * np.pi * robird.MOTOR["gear"],
                    "pos:body[0]": float(orbit[-1][names.index("pos:body[0]")] - orbit[0][names.index("pos:body[0]")])}
         bounds = voltage_bounds(sol)
-        mpc, mpc_strong = (stability.linear_mpc(lqr, Q, 1 / VOLTAGE_SCALE ** 2, MPC_WINDOW, *bounds, advance=advance,
+        mpc, mpc_strong = (stability.linear_mpc(lqr, MPC_WINDOW, *bounds, advance=advance,
                                                 name="MPC") for _ in range(2))
         with report.Timer() as t_fly:
             runs = flights(sol, gusty_system(sol), beats, {

@@ -29,12 +29,12 @@ def test_unconstrained_mpc_moves_as_the_lqr():
     lin, h = lqr.linearisation, np.pi / 24
     rng = np.random.default_rng(1)
     for horizon in (1, 5, 24, 37):
-        law = stability.linear_mpc(lqr, np.diag([1.0, 0.5]), 30.0, horizon).controller.law
+        law = stability.linear_mpc(lqr, horizon).controller.law
         for k in (0, 7, 23, 30):   # 30: the second period's phase 6
             xi = rng.normal(size=2) * 0.1
             u = law(k * h, np.r_[xi, 0.0])
             assert np.allclose(u, -lqr.K[k % 24] @ xi, rtol=1e-9, atol=1e-12 * np.abs(lqr.K[0]).max()), (horizon, k)
-    mpc = stability.linear_mpc(lqr, np.diag([1.0, 0.5]), 30.0, 10)
+    mpc = stability.linear_mpc(lqr, 10)
     x0 = lin.orbit[0] + np.array([0.01, 0.0, 0.0])
     runs = [ph.simulate(mathieu(), 2 * np.pi, dt=h, x0=x0, inputs=ZERO, rtol=RTOL, atol=RTOL * 1e-2, method="cvodes",
                         segment=h, controller=c) for c in (stability.controller(lqr), mpc.controller)]
@@ -46,7 +46,7 @@ def test_unconstrained_mpc_moves_as_the_lqr():
 def test_a_one_sample_window_clips_the_lqr_move():
     lqr = _lqr_mathieu()
     h, lo, hi = np.pi / 24, -0.02, 0.05
-    law = stability.linear_mpc(lqr, np.diag([1.0, 0.5]), 30.0, 1, lower=lo, upper=hi).controller.law
+    law = stability.linear_mpc(lqr, 1, lower=lo, upper=hi).controller.law
     rng = np.random.default_rng(2)
     clipped = 0
     for k in range(24):
@@ -65,7 +65,7 @@ def test_a_bounded_loop_holds_its_bound_and_recovers():
     lqr = stability.periodic_lqr(slider(), 1.0, N, ["mass"], Q, R, inputs=ZERO)
     x0 = np.array([0.5, 0.0, 0.0])
     assert abs((lqr.K[0] @ x0[:2])[0]) > 1.7
-    mpc = stability.linear_mpc(lqr, Q, R, 2 * N, lower=-0.8, upper=0.8)
+    mpc = stability.linear_mpc(lqr, 2 * N, lower=-0.8, upper=0.8)
     res = ph.simulate(slider(), 8.0, dt=0.1 / 4, x0=x0, inputs=ZERO, rtol=RTOL, atol=RTOL * 1e-2, method="cvodes",
                       segment=0.1, controller=mpc.controller)
     u = res["control/u:mass"]
@@ -76,10 +76,10 @@ def test_a_bounded_loop_holds_its_bound_and_recovers():
 def test_bad_mpc_input_is_refused():
     lqr = stability.periodic_lqr(slider(), 1.0, 4, ["mass"], np.eye(2), 1.0, inputs=ZERO)
     with pytest.raises(ValueError, match="horizon must be a positive whole number of samples"):
-        stability.linear_mpc(lqr, np.eye(2), 1.0, 0)
+        stability.linear_mpc(lqr, 0)
     with pytest.raises(ValueError, match="lower <= upper"):
-        stability.linear_mpc(lqr, np.eye(2), 1.0, 2, lower=1.0, upper=-1.0)
+        stability.linear_mpc(lqr, 2, lower=1.0, upper=-1.0)
     with pytest.raises(ValueError, match=r"must be \(4, 1\) bounds"):
-        stability.linear_mpc(lqr, np.eye(2), 1.0, 2, lower=np.zeros(3))
+        stability.linear_mpc(lqr, 2, lower=np.zeros(3))
     with pytest.raises(ValueError, match="Q must be a finite 2x2"):
-        stability.linear_mpc(lqr, np.eye(3), 1.0, 2)
+        stability.periodic_lqr(slider(), 1.0, 4, ["mass"], np.eye(3), 1.0, inputs=ZERO)

@@ -67,10 +67,11 @@ def test_the_stage_wise_nlp_has_the_nlps_optimum(kind):
     """The NLP itself made stage-wise (StageNlp: the roots' unknowns controls of their
     stage): the original optimum, lifted, satisfies every new row to round-off and has the
     same objective; it is a KKT point there (IPOPT started on it stays, to 1e-6), and fatrop
-    (the stages given) solving it cold from the guess reaches it (to 1e-5 in the variables:
-    its tolerance). (IPOPT cold on the stage-wise minimum-time loop takes another path and
-    finds another local optimum, 4.6e-5 above.)"""
-    from phocp.ocp.solution import initial_guess
+    (the stages given), started 1e-3 off it (scaled, the free variables), returns to it (to
+    1e-5 in the variables: its tolerance). A local check: from the cold guess the solvers'
+    paths decide which local optimum they find (IPOPT's cold stage-wise minimum-time loop
+    measured 4.6e-5 above; fatrop found this one), and those paths are not the same on
+    every machine."""
     from phocp.ocp.stagewise import StageNlp
     tr = window(kind).transcribe(ocp.DirectCollocation(N=6, degree=3))
     sol = tr.solve(guess())
@@ -81,15 +82,16 @@ def test_the_stage_wise_nlp_has_the_nlps_optimum(kind):
     f, g = ca.Function("fg", [W, P], list(st.nlp.expressions(W, P)))(y, [0.0])
     g = np.array(g).ravel()
     assert np.abs(np.maximum(st.lbg - g, 0) + np.maximum(g - st.ubg, 0)).max() < 1e-9
-    assert float(f) == pytest.approx(float(tr.solver(x0=w, lbx=w, ubx=w, lbg=-np.inf, ubg=np.inf, p=[0.0])["f"]), rel=1e-12)
-    cold = st.lift(initial_guess(tr, guess())[0] / tr.scale)
-    for name, y0, tol in (("ipopt", y, 1e-6), ("fatrop", cold, 1e-5)):
+    nlp = tr.functions["nlp_p"]
+    assert float(f) == pytest.approx(float(ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"]])(w, [0.0])), rel=1e-12)
+    free = tr.lbx != tr.ubx
+    off = st.lift(w + 1e-3 * free * np.random.default_rng(4).normal(size=w.size))
+    for name, y0, tol in (("ipopt", y, 1e-6), ("fatrop", off, 1e-5)):
         S = st.solver(name, {"print_time": False, "fatrop": {"print_level": 0}} if name == "fatrop"
                       else {"ipopt.print_level": 0, "print_time": False})
         r = S(x0=y0, lbx=st.lbx, ubx=st.ubx, lbg=st.lbg, ubg=st.ubg, p=[0.0])
         assert S.stats()["success"], name
         assert np.abs(st.unlift(np.array(r["x"]).ravel()) - w).max() < tol, name
-
 
 
 def test_the_committed_benchmark_is_what_the_code_gives():

@@ -35,9 +35,8 @@ linear-quadratic problem a window of 2 intervals whose end cost is the optimal v
 the 4 that follow applies the 6-interval window's controls to round-off (Bellman's
 principle, tests/test_ocp_mpc.py). IPOPT solves the first window without its end cost;
 the first sample's QP is the first SQP step with it, and ``settle`` RTI steps at the start
-state before it converge the first window further (on robird's flight, whose first window
-ends 1.7 rad/s off the LQR's orbit in the rotor's speed, the first control moves 0.11 V
-in the first step, then 1.2e-3 V, 1e-4 V: about 15 times less a step).
+state before it converge the first window further (``benchmarks/robird_rti.py`` takes
+three).
 
 The plant is another model with the same
 states (a mass error), integrated under the applied control polynomial (CVODES on the
@@ -466,9 +465,7 @@ def shift(tr: Transcription, w: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray
     last = np.unique(last.astype(int))
     rows = np.arange((N - 1) * n, N * n)
     jac = tr.functions["derivatives"]["jac_g"]
-    kind = np.empty(len(tr.lbg), object)
-    for name, a, b in tr.groups:
-        kind[a:b] = name
+    kind = tr.row_kinds
     eq = rows[np.isin(kind[rows], ["collocation", "algebraic", "continuity"])]
     for _ in range(newton):
         g, J = jac(w2, [time_offset] * tr.nlp.n_p)

@@ -74,9 +74,7 @@ class StageQp:
         L, N = tr.layout, tr.method.N
         n, m = L.n_w, len(tr.lbg)
         stage, role = _stages(tr)
-        kind = np.empty(m, object)
-        for name, a, b in tr.groups:
-            kind[a:b] = name
+        kind = tr.row_kinds
         per = tr.interval_rows
         self.E = [np.arange(k * per, (k + 1) * per)[np.isin(kind[k * per:(k + 1) * per], ["collocation", "algebraic"])]
                   for k in range(N)]

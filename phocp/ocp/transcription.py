@@ -183,6 +183,14 @@ class Transcription:
         return self.handover.system
 
     @property
+    def row_kinds(self) -> np.ndarray:
+        """Each constraint row's group name ("collocation", "continuity", "periodic", ...)."""
+        kind = np.empty(len(self.lbg), object)
+        for name, a, b in self.groups:
+            kind[a:b] = name
+        return kind
+
+    @property
     def interval_rows(self) -> int:
         """How many constraint rows each interval has (they come first, interval by interval)."""
         per = {"collocation", "algebraic", "positive power slack", "path", "continuity"}

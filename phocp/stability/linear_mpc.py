@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ..simulation.simulate import Controller
-from .lqr import PeriodicLQR, _reference, _step_of, _weight, deviation
+from .lqr import PeriodicLQR, _reference, _step_of, deviation
 
 __all__ = ["LinearMPC", "linear_mpc"]
 
@@ -60,11 +60,12 @@ def _condensed(A, B, Q, R, P_end):
     return 2 * H, 2 * G0
 
 
-def linear_mpc(lqr: PeriodicLQR, Q, R, horizon: int, lower=None, upper=None, advance: dict | None = None,
+def linear_mpc(lqr: PeriodicLQR, horizon: int, lower=None, upper=None, advance: dict | None = None,
                name: str = "linear MPC", qp: str = "qrqp") -> LinearMPC:
-    """The linear MPC of the module docstring: ``Q``, ``R`` the LQR's weights (``Q`` on
-    ``lqr.states``), ``horizon`` the window in samples, ``lower``/``upper`` the bounds on the
-    held corrections at each phase ((N, controls) or broadcastable; default none), ``advance``
+    """The linear MPC of the module docstring, with the LQR's own weights ``lqr.Q``,
+    ``lqr.R`` (those its Riccati solution, the window's end cost, is the cost-to-go of):
+    ``horizon`` the window in samples, ``lower``/``upper`` the bounds on the held
+    corrections at each phase ((N, controls) or broadcastable; default none), ``advance``
     as for :func:`.lqr.controller`, ``qp`` a CasADi conic. Refused: a window that is not a
     positive whole number of samples, bounds of the wrong shape or with lower above upper."""
     lin = lqr.linearisation
@@ -75,7 +76,7 @@ def linear_mpc(lqr: PeriodicLQR, Q, R, horizon: int, lower=None, upper=None, adv
     states = lqr.states or lin.states
     idx = [lin.states.index(s) for s in states]
     m = len(lin.controls)
-    Q, R = _weight(Q, len(idx), "Q", semi=True), _weight(R, m, "R", semi=False)
+    Q, R = lqr.Q, lqr.R
     try:
         lo = np.broadcast_to(-np.inf if lower is None else np.asarray(lower, float), (N, m)).copy()
         hi = np.broadcast_to(np.inf if upper is None else np.asarray(upper, float), (N, m)).copy()

@@ -58,12 +58,14 @@ class Linearisation:
 class PeriodicLQR:
     """The periodic LQR of a :class:`Linearisation`: Riccati solutions ``P`` (on ``states``),
     gains ``K`` (``u_k = -K[k] x_k``, on every chart state), the closed loop's per-period
-    multipliers and its spectral radius."""
+    multipliers and its spectral radius, and the weights ``Q``, ``R`` they are for."""
     linearisation: Linearisation
     P: list
     K: list
     multipliers: np.ndarray
     states: list = None     # the chart states Q and P are on (all when None); K spans every state
+    Q: np.ndarray = None    # the weights P and K solve for (on ``states``, on the controls)
+    R: np.ndarray = None
 
     @property
     def spectral_radius(self) -> float:
@@ -170,6 +172,7 @@ def periodic_lqr(target, period: float, steps: int, controls, Q, R, states=None,
     lin = linearise(target, period, steps, controls, **orbit)
     idx = _subsystem(lin, states)
     A = [Ak[np.ix_(idx, idx)] for Ak in lin.A]
+    Q, R = _weight(Q, len(idx), "Q", semi=True), _weight(R, len(lin.controls), "R", semi=False)
     P, K_sub = periodic_riccati(A, [Bk[idx] for Bk in lin.B], Q, R)
     K = []
     for Ks in K_sub:
@@ -179,7 +182,7 @@ def periodic_lqr(target, period: float, steps: int, controls, Q, R, states=None,
     M = np.eye(len(lin.states))
     for Ak, Bk, Kk in zip(lin.A, lin.B, K):
         M = (Ak - Bk @ Kk) @ M
-    return PeriodicLQR(lin, P, K, np.linalg.eigvals(M), [lin.states[i] for i in idx])
+    return PeriodicLQR(lin, P, K, np.linalg.eigvals(M), [lin.states[i] for i in idx], Q, R)
 
 
 COUPLING_TOL = 1e-9   # |A_k[sub, rest]| / max |A_k| under which the rest does not drive the subsystem
